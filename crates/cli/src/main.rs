@@ -1,0 +1,65 @@
+//! `absbench`: a virtual tire test bench for antilock-braking control.
+//!
+//! Subcommands: `paper` (the paper's tests, figures and report), `run`, `compare`, and `fis`
+//! (`eval`, `check`, `surface`, `bench`). Every error is printed as one message that names the file, the
+//! line and the problem, and exits with code 2.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod fis_cmd;
+mod fonts;
+mod sim_cmd;
+
+/// A virtual tire test bench for ABS control (Cabrera et al., IEEE TVT 2005).
+#[derive(Debug, Parser)]
+#[command(name = "absbench", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Fuzzy inference systems (MATLAB .fis files): evaluate, check, plot, benchmark.
+    #[command(subcommand)]
+    Fis(fis_cmd::FisCommand),
+    /// Closed-loop runs, comparisons and the paper's tests.
+    #[command(flatten)]
+    Sim(sim_cmd::SimCommand),
+}
+
+/// Exit code for bad input (and any other error).
+const EXIT_ERROR: u8 = 2;
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // clap prints help/version to stdout (exit 0) and usage errors to stderr (exit 2).
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::from(EXIT_ERROR)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            // Print the chain ourselves: RUST_BACKTRACE=1 is set on these machines and anyhow's Debug
+            // form would dump a backtrace.
+            eprintln!("error: {e:#}");
+            ExitCode::from(EXIT_ERROR)
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Fis(cmd) => fis_cmd::run(cmd),
+        Command::Sim(cmd) => sim_cmd::run(cmd),
+    }
+}

@@ -1,0 +1,1 @@
+//! Tests of `absbench run | compare | paper`.

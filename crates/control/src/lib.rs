@@ -1,0 +1,1 @@
+//! absbench-control (work in progress).

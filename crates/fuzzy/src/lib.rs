@@ -1,0 +1,1 @@
+//! absbench-fuzzy (work in progress).

@@ -1,0 +1,1 @@
+//! absbench-plant (work in progress).

@@ -1,0 +1,1 @@
+//! absbench-sim (work in progress).
