@@ -1,0 +1,268 @@
+//! The `[controller]` section: `kind` plus that kind's parameters, flattened into the same table.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use absbench_control::{
+    BenchModel, ControllerConfig, ControllerKind, PaperFuzzyParams, RlsVariant, RoadInput,
+};
+use absbench_plant::BenchParams;
+
+use super::error::Problems;
+use super::raw::Sp;
+use super::sp;
+
+type Table = BTreeMap<Sp<String>, Sp<toml::Value>>;
+
+/// The controller's model of the bench: the bench it runs on.
+pub(crate) fn bench_model(bench: &BenchParams) -> BenchModel {
+    BenchModel {
+        normal_load_n: bench.normal_load_n,
+        rolling_radius_m: bench.rolling_radius_m,
+        wheel_inertia_kg_m2: bench.wheel_inertia_kg_m2,
+        brake_gain_nm_per_pa: bench.brake_gain_nm_per_pa,
+        drum_radius_m: bench.drum_radius_m,
+        belt_inertia_kg_m2: bench.belt_inertia_kg_m2,
+        max_pressure_pa: bench.max_pressure_pa,
+    }
+}
+
+/// The default configuration of `kind` on `bench`.
+pub(crate) fn default_config(
+    kind: ControllerKind,
+    bench: &BenchParams,
+    control_period_s: f64,
+) -> ControllerConfig {
+    let model = bench_model(bench);
+    let mut c = ControllerConfig::default_for(kind);
+    match &mut c {
+        ControllerConfig::PaperFuzzy(p) => {
+            p.model = model;
+            p.sample_time_s = control_period_s;
+        }
+        ControllerConfig::BangBang(p) => p.model = model,
+        ControllerConfig::Pi(p) => p.model = model,
+        ControllerConfig::Bosch(p) => p.model = model,
+        ControllerConfig::Oracle(p) => p.model = model,
+        _ => {}
+    }
+    c
+}
+
+pub(crate) fn kind_of(c: &ControllerConfig) -> ControllerKind {
+    match c {
+        ControllerConfig::PaperFuzzy(_) => ControllerKind::PaperFuzzy,
+        ControllerConfig::BangBang(_) => ControllerKind::BangBang,
+        ControllerConfig::Pi(_) => ControllerKind::Pi,
+        ControllerConfig::Bosch(_) => ControllerKind::Bosch,
+        ControllerConfig::Oracle(_) => ControllerKind::Oracle,
+        _ => ControllerKind::None,
+    }
+}
+
+pub(crate) fn cutout_speed_mps(c: &ControllerConfig) -> f64 {
+    match c {
+        ControllerConfig::PaperFuzzy(p) => p.cutout_speed_mps,
+        ControllerConfig::BangBang(p) => p.cutout_speed_mps,
+        ControllerConfig::Pi(p) => p.cutout_speed_mps,
+        ControllerConfig::Bosch(p) => p.cutout_speed_mps,
+        ControllerConfig::Oracle(p) => p.cutout_speed_mps,
+        _ => 3.0,
+    }
+}
+
+/// Reads a number (TOML integer or float).
+fn number(p: &mut Problems<'_>, key: &str, v: &Sp<toml::Value>, min: f64, max: f64) -> Option<f64> {
+    let x = match v.get_ref() {
+        toml::Value::Float(f) => *f,
+        toml::Value::Integer(i) => *i as f64,
+        other => {
+            p.at(sp(v), format!("`controller.{key}` must be a number, not {}", other.type_str()));
+            return None;
+        }
+    };
+    if x.is_finite() && x >= min && x <= max {
+        Some(x)
+    } else {
+        p.at(
+            sp(v),
+            format!("`controller.{key}` = {x} is out of range: must be >= {min} and <= {max}"),
+        );
+        None
+    }
+}
+
+fn string<'v>(p: &mut Problems<'_>, key: &str, v: &'v Sp<toml::Value>) -> Option<&'v str> {
+    match v.get_ref() {
+        toml::Value::String(s) => Some(s),
+        other => {
+            p.at(sp(v), format!("`controller.{key}` must be a string, not {}", other.type_str()));
+            None
+        }
+    }
+}
+
+fn boolean(p: &mut Problems<'_>, key: &str, v: &Sp<toml::Value>) -> Option<bool> {
+    match v.get_ref() {
+        toml::Value::Boolean(b) => Some(*b),
+        other => {
+            p.at(sp(v), format!("`controller.{key}` must be true or false, not {}", other.type_str()));
+            None
+        }
+    }
+}
+
+/// Sets `$field` from a number key when present.
+macro_rules! num {
+    ($p:expr, $key:expr, $v:expr, $field:expr, $min:expr, $max:expr) => {
+        if let Some(x) = number($p, $key, $v, $min, $max) {
+            $field = x;
+        }
+    };
+}
+
+/// Builds the controller configuration (`None` when `[controller]` is absent: paper-fuzzy).
+pub(crate) fn config(
+    p: &mut Problems<'_>,
+    raw: Option<&Sp<Table>>,
+    bench: &BenchParams,
+    control_period_s: f64,
+    base_dir: &Path,
+) -> Option<ControllerConfig> {
+    let Some(table) = raw else {
+        return Some(default_config(ControllerKind::PaperFuzzy, bench, control_period_s));
+    };
+    let kind_entry = table.get_ref().iter().find(|(k, _)| k.get_ref() == "kind");
+    let kind = match kind_entry {
+        None => {
+            p.at(sp(table), "[controller]: missing `kind`");
+            return None;
+        }
+        Some((_, v)) => {
+            let name = string(p, "kind", v)?;
+            match ControllerKind::from_name(name) {
+                Some(k) => k,
+                None => {
+                    let names: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+                    p.at(
+                        sp(v),
+                        format!("unknown controller `{name}` (expected one of {})", names.join(", ")),
+                    );
+                    return None;
+                }
+            }
+        }
+    };
+    let mut c = default_config(kind, bench, control_period_s);
+    for (k, v) in table.get_ref() {
+        let key = k.get_ref().as_str();
+        if key == "kind" {
+            continue;
+        }
+        let known = match &mut c {
+            ControllerConfig::PaperFuzzy(x) => paper_key(p, key, v, x, base_dir),
+            ControllerConfig::BangBang(x) => match key {
+                "cutout_speed_mps" => {
+                    num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0);
+                    true
+                }
+                _ => false,
+            },
+            ControllerConfig::Pi(x) => match key {
+                "cutout_speed_mps" => {
+                    num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0);
+                    true
+                }
+                _ => false,
+            },
+            ControllerConfig::Bosch(x) => match key {
+                "cutout_speed_mps" => {
+                    num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0);
+                    true
+                }
+                _ => false,
+            },
+            ControllerConfig::Oracle(x) => match key {
+                "cutout_speed_mps" => {
+                    num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0);
+                    true
+                }
+                _ => false,
+            },
+            _ => false,
+        };
+        if !known {
+            p.at(
+                sp(k),
+                format!("unknown key `controller.{key}` for controller kind `{}`", kind.name()),
+            );
+        }
+    }
+    Some(c)
+}
+
+fn paper_key(
+    p: &mut Problems<'_>,
+    key: &str,
+    v: &Sp<toml::Value>,
+    x: &mut PaperFuzzyParams,
+    base_dir: &Path,
+) -> bool {
+    match key {
+        "cutout_speed_mps" => num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0),
+        "forgetting" => num!(p, key, v, x.forgetting, 1e-6, 1.0),
+        "initial_covariance" => num!(p, key, v, x.initial_covariance, 0.0, 1e12),
+        "covariance_boost" => num!(p, key, v, x.covariance_boost, 0.0, 1e12),
+        "freeze_slip" => num!(p, key, v, x.freeze_slip, 0.0, 1.0),
+        "mu_max" => num!(p, key, v, x.mu_max, 1e-3, 10.0),
+        "slip_ref_gain" => num!(p, key, v, x.slip_ref_gain, 0.0, 1.0),
+        "engage_slip" => num!(p, key, v, x.engage_slip, 0.0, 1.0),
+        "engage_decel_mps2" => num!(p, key, v, x.engage_decel_mps2, 0.0, 1e4),
+        "slope_min_slip_delta" => num!(p, key, v, x.slope_min_slip_delta, 0.0, 1.0),
+        "wheel_speed_floor" => {
+            if let Some(b) = boolean(p, key, v) {
+                x.wheel_speed_floor = b;
+            }
+        }
+        "rls" => {
+            if let Some(s) = string(p, key, v) {
+                match s {
+                    "paper" => x.rls = RlsVariant::Paper,
+                    "standard" => x.rls = RlsVariant::Standard,
+                    other => p.at(
+                        sp(v),
+                        format!("unknown `controller.rls` = \"{other}\" (expected paper or standard)"),
+                    ),
+                }
+            }
+        }
+        "road_input" => {
+            if let Some(s) = string(p, key, v) {
+                match RoadInput::from_name(s) {
+                    Some(r) => x.road_input = r,
+                    None => p.at(
+                        sp(v),
+                        format!("unknown `controller.road_input` = \"{s}\" (expected slip or slope)"),
+                    ),
+                }
+            }
+        }
+        "road_fis" | "pressure_fis" => {
+            if let Some(s) = string(p, key, v) {
+                let path = base_dir.join(s);
+                match absbench_fuzzy::Fis::from_path(&path) {
+                    Ok(_) => {
+                        if key == "road_fis" {
+                            x.road_fis = Some(path);
+                        } else {
+                            x.pressure_fis = Some(path);
+                        }
+                    }
+                    Err(e) => p.at(sp(v), format!("`controller.{key}`: {e}")),
+                }
+            }
+        }
+        _ => return false,
+    }
+    true
+}

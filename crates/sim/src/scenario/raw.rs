@@ -1,0 +1,128 @@
+//! The scenario file as written (TOML, serde with `deny_unknown_fields`), before validation.
+//!
+//! Every value that validation checks is a [`Spanned`] so that its problems can name the line.
+
+use std::collections::BTreeMap;
+
+use serde::Deserialize;
+use toml::Spanned;
+
+pub(crate) type Sp<T> = Spanned<T>;
+pub(crate) type Num = Option<Sp<f64>>;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawScenario {
+    pub schema_version: Option<Sp<i64>>,
+    pub name: Option<Sp<String>>,
+    pub description: Option<String>,
+    pub initial_speed_mps: Num,
+    pub initial_speed_kph: Num,
+    pub duration_s: Num,
+    pub seed: Option<Sp<i64>>,
+    pub record_rate_hz: Num,
+    pub stop_speed_mps: Num,
+    pub control_period_s: Num,
+    pub bench: Option<RawBench>,
+    pub brake: Option<RawBrake>,
+    #[serde(default)]
+    pub surface: Vec<Sp<RawSurface>>,
+    pub demand: Option<Sp<RawDemand>>,
+    pub load: Option<Sp<RawLoad>>,
+    pub pad_friction: Option<Sp<RawPad>>,
+    pub sensors: Option<RawSensors>,
+    pub controller: Option<Sp<BTreeMap<Sp<String>, Sp<toml::Value>>>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawBench {
+    pub normal_load_n: Num,
+    pub rolling_radius_m: Num,
+    pub wheel_inertia_kg_m2: Num,
+    pub brake_gain_nm_per_bar: Num,
+    pub max_pressure_bar: Num,
+    pub drum_radius_m: Num,
+    pub belt_inertia_kg_m2: Num,
+    pub dt_s: Num,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawBrake {
+    pub model: Option<Sp<String>>,
+    pub dead_time_s: Num,
+    pub time_constant_s: Num,
+    pub rise_rate_bar_per_s: Num,
+    pub fall_rate_bar_per_s: Num,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawBurckhardt {
+    pub c1: f64,
+    pub c2: f64,
+    pub c3: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawPacejka {
+    pub b: f64,
+    pub c: f64,
+    pub d: f64,
+    pub e: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawSurface {
+    pub from_s: Num,
+    pub from_m: Num,
+    pub ramp_s: Num,
+    pub ramp_m: Num,
+    pub name: Option<String>,
+    pub road: Option<Sp<String>>,
+    pub model: Option<Sp<String>>,
+    pub burckhardt: Option<Sp<RawBurckhardt>>,
+    pub pacejka: Option<Sp<RawPacejka>>,
+    pub csv: Option<Sp<String>>,
+}
+
+pub(crate) type Points = Option<Sp<Vec<Sp<[f64; 2]>>>>;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawDemand {
+    pub interpolation: Option<Sp<String>>,
+    pub points_bar: Points,
+    pub constant_bar: Num,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawLoad {
+    pub interpolation: Option<Sp<String>>,
+    pub points_n: Points,
+    pub constant_n: Num,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawPad {
+    pub interpolation: Option<Sp<String>>,
+    pub points: Points,
+    pub constant: Num,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawSensors {
+    pub ideal: Option<bool>,
+    pub wheel_notches: Option<Sp<i64>>,
+    pub wheel_timing_jitter_s: Num,
+    pub wheel_timeout_s: Num,
+    pub pressure_noise_bar: Num,
+    pub pressure_offset_bar: Num,
+    pub belt_speed_noise_mps: Num,
+}

@@ -1,0 +1,323 @@
+//! The recorded outputs of a run (the paper's Table II): a columnar, preallocated trace.
+//!
+//! One `Vec<f64>` per [`Channel`], all the same length. Columns are reserved up front from the run's
+//! duration and record interval, so recording during a run never allocates.
+
+use std::io::Write;
+
+use absbench_core::{BrakeCommand, Measurement, Signals};
+
+macro_rules! channels {
+    ($( $(#[$doc:meta])* $variant:ident => $name:literal ),* $(,)?) => {
+        /// One recorded channel. Its [`Channel::name`] is the unit-suffixed column name in `trace.csv`.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum Channel {
+            $( $(#[$doc])* $variant, )*
+        }
+
+        impl Channel {
+            /// Every channel, in column order.
+            pub const ALL: &'static [Channel] = &[ $( Channel::$variant, )* ];
+
+            /// The unit-suffixed column name (`belt_speed_mps`, …).
+            #[must_use]
+            pub const fn name(self) -> &'static str {
+                match self { $( Channel::$variant => $name, )* }
+            }
+
+            /// Looks a channel up by its column name.
+            #[must_use]
+            pub fn from_name(name: &str) -> Option<Channel> {
+                match name { $( $name => Some(Channel::$variant), )* _ => None }
+            }
+        }
+    };
+}
+
+channels! {
+    /// Time since the start of the run, s.
+    Time => "t_s",
+    /// True belt speed (the vehicle speed), m/s.
+    BeltSpeed => "belt_speed_mps",
+    /// Belt speed measured by the bench's speed sensor (the paper's "real" speed), m/s.
+    BeltSpeedMeas => "belt_speed_meas_mps",
+    /// The controller's belt-speed estimate v̂ (eq. 6), m/s; NaN if the controller has none.
+    BeltSpeedEst => "belt_speed_est_mps",
+    /// Wheel circumferential speed ω·re, m/s.
+    WheelSpeed => "wheel_speed_mps",
+    /// True wheel angular speed ω, rad/s.
+    WheelOmega => "wheel_omega_rad_s",
+    /// Measured wheel angular speed (notched-disc sensor), rad/s.
+    WheelOmegaMeas => "wheel_omega_meas_rad_s",
+    /// Belt travel since the start, m.
+    BeltDistance => "belt_distance_m",
+    /// True slip (eq. 1).
+    Slip => "slip",
+    /// The controller's slip estimate ŝ.
+    SlipEst => "slip_est",
+    /// Friction coefficient used by the tyre model, µ(s).
+    Mu => "mu",
+    /// Peak friction coefficient µ* of the surface under the wheel.
+    MuPeak => "mu_peak",
+    /// Slip at the peak, s*, of the surface under the wheel.
+    SlipPeak => "slip_peak",
+    /// The controller's friction estimate µ̂ (RLS, eq. 4–5).
+    MuEst => "mu_est",
+    /// Road type from the road-type fuzzy block, in [0, 1].
+    RoadType => "road_type",
+    /// Slip reference s_ref = 0.3 · road type.
+    SlipRef => "slip_ref",
+    /// Slip error e = s_ref − ŝ.
+    SlipError => "slip_error",
+    /// Change of the slip error over one control sample (eq. 7).
+    SlipErrorDelta => "slip_error_delta",
+    /// Driver's pressure demand, Pa.
+    PressureDemand => "pressure_demand_pa",
+    /// Pressure commanded by the controller (held between control instants), Pa.
+    PressureCmd => "pressure_cmd_pa",
+    /// True caliper pressure, Pa.
+    PressureCaliper => "pressure_caliper_pa",
+    /// Measured line pressure, Pa.
+    PressureMeas => "pressure_meas_pa",
+    /// Raw output of the pressure fuzzy block, Pa.
+    PressureBlock => "pressure_block_pa",
+    /// Brake torque KB · pad friction · PB, N·m.
+    BrakeTorque => "brake_torque_nm",
+    /// Longitudinal tyre force Fx, N.
+    TireForce => "tire_force_n",
+    /// Vertical load Fz, N.
+    NormalLoad => "normal_load_n",
+    /// Pad-friction factor on KB (1 = nominal).
+    PadFriction => "pad_friction",
+    /// 1 while ABS modulates the pressure, 0 while the demand passes through; NaN if not reported.
+    AbsActive => "abs_active",
+    /// The controller's fault flags (`absbench_core::fault`), as a number.
+    Fault => "fault",
+    /// Index of the surface segment under the wheel.
+    Segment => "segment",
+}
+
+/// Number of channels.
+pub const CHANNEL_COUNT: usize = Channel::ALL.len();
+
+/// One row of true bench state, as the runner hands it to [`Trace::push`].
+///
+/// A plain copy of the fields the trace needs, so that this module does not depend on the plant's
+/// state layout.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TrueRow {
+    /// Time, s.
+    pub t_s: f64,
+    /// Belt speed, m/s.
+    pub belt_speed_mps: f64,
+    /// Belt travel, m.
+    pub belt_distance_m: f64,
+    /// Wheel angular speed, rad/s.
+    pub wheel_omega_rad_s: f64,
+    /// Rolling radius, m (for ω·re).
+    pub rolling_radius_m: f64,
+    /// True slip.
+    pub slip: f64,
+    /// µ used.
+    pub mu: f64,
+    /// µ* under the wheel.
+    pub peak_mu: f64,
+    /// s* under the wheel.
+    pub peak_slip: f64,
+    /// Caliper pressure, Pa.
+    pub caliper_pressure_pa: f64,
+    /// Brake torque, N·m.
+    pub brake_torque_nm: f64,
+    /// Tyre force, N.
+    pub tire_force_n: f64,
+    /// Vertical load, N.
+    pub normal_load_n: f64,
+    /// Pad-friction factor.
+    pub pad_friction: f64,
+    /// Surface segment index.
+    pub segment: usize,
+}
+
+/// A recorded run: one column per [`Channel`], all of equal length.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trace {
+    columns: Vec<Vec<f64>>,
+}
+
+impl Default for Trace {
+    fn default() -> Self {
+        Self::with_capacity(0)
+    }
+}
+
+impl Trace {
+    /// An empty trace with room for `rows` samples in every column (no allocation until exceeded).
+    #[must_use]
+    pub fn with_capacity(rows: usize) -> Self {
+        Self {
+            columns: (0..CHANNEL_COUNT)
+                .map(|_| Vec::with_capacity(rows))
+                .collect(),
+        }
+    }
+
+    /// Number of recorded samples.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.columns[0].len()
+    }
+
+    /// Whether nothing has been recorded.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Spare capacity left in the columns (samples that can be pushed without allocating).
+    #[must_use]
+    pub fn spare_capacity(&self) -> usize {
+        self.columns
+            .iter()
+            .map(|c| c.capacity() - c.len())
+            .min()
+            .unwrap_or(0)
+    }
+
+    /// Drops every sample but keeps the allocated capacity.
+    pub fn clear(&mut self) {
+        for c in &mut self.columns {
+            c.clear();
+        }
+    }
+
+    /// One channel's samples.
+    #[must_use]
+    pub fn get(&self, channel: Channel) -> &[f64] {
+        &self.columns[channel as usize]
+    }
+
+    /// Appends one sample of every channel (no allocation while capacity lasts).
+    pub fn push(
+        &mut self,
+        row: &TrueRow,
+        meas: &Measurement,
+        demand_pa: f64,
+        cmd: &BrakeCommand,
+        signals: &Signals,
+    ) {
+        let values: [f64; CHANNEL_COUNT] = [
+            row.t_s,
+            row.belt_speed_mps,
+            meas.belt_speed_mps,
+            signals.belt_speed_est_mps,
+            row.wheel_omega_rad_s * row.rolling_radius_m,
+            row.wheel_omega_rad_s,
+            meas.wheel_omega_rad_s,
+            row.belt_distance_m,
+            row.slip,
+            signals.slip_est,
+            row.mu,
+            row.peak_mu,
+            row.peak_slip,
+            signals.mu_est,
+            signals.road_type,
+            signals.slip_ref,
+            signals.slip_error,
+            signals.slip_error_delta,
+            demand_pa,
+            cmd.pressure_pa,
+            row.caliper_pressure_pa,
+            meas.brake_pressure_pa,
+            signals.pressure_block_pa,
+            row.brake_torque_nm,
+            row.tire_force_n,
+            row.normal_load_n,
+            row.pad_friction,
+            signals.abs_active,
+            f64::from(signals.fault),
+            row.segment as f64,
+        ];
+        for (col, v) in self.columns.iter_mut().zip(values) {
+            col.push(v);
+        }
+    }
+
+    /// Appends a raw row in [`Channel::ALL`] order (for tests and readers).
+    ///
+    /// # Panics
+    /// If `values.len() != CHANNEL_COUNT` (a caller bug).
+    pub fn push_values(&mut self, values: &[f64]) {
+        assert_eq!(values.len(), CHANNEL_COUNT, "one value per channel");
+        for (col, &v) in self.columns.iter_mut().zip(values) {
+            col.push(v);
+        }
+    }
+
+    /// Writes the trace as CSV: a header of unit-suffixed channel names, then one row per sample.
+    /// Numbers use Rust's shortest round-trip form, NaN is written as `NaN`.
+    ///
+    /// # Errors
+    /// Any I/O error of `out`.
+    pub fn write_csv<W: Write>(&self, out: W) -> std::io::Result<()> {
+        let mut w = std::io::BufWriter::new(out);
+        let header: Vec<&str> = Channel::ALL.iter().map(|c| c.name()).collect();
+        writeln!(w, "{}", header.join(","))?;
+        for i in 0..self.len() {
+            for (j, col) in self.columns.iter().enumerate() {
+                if j > 0 {
+                    w.write_all(b",")?;
+                }
+                write!(w, "{}", col[i])?;
+            }
+            w.write_all(b"\n")?;
+        }
+        w.flush()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_are_unique() {
+        let mut seen = std::collections::HashSet::new();
+        for &c in Channel::ALL {
+            assert_eq!(Channel::from_name(c.name()), Some(c));
+            assert!(seen.insert(c.name()));
+        }
+        assert_eq!(Channel::from_name("nope"), None);
+    }
+
+    #[test]
+    fn push_fills_every_column_and_csv_has_header() {
+        let mut t = Trace::with_capacity(2);
+        let row = TrueRow {
+            t_s: 0.5,
+            belt_speed_mps: 20.0,
+            wheel_omega_rad_s: 50.0,
+            rolling_radius_m: 0.28,
+            segment: 1,
+            ..TrueRow::default()
+        };
+        t.push(
+            &row,
+            &Measurement::default(),
+            1e6,
+            &BrakeCommand { pressure_pa: 2e6 },
+            &Signals::default(),
+        );
+        assert_eq!(t.len(), 1);
+        assert_eq!(t.get(Channel::BeltSpeed), &[20.0]);
+        assert!((t.get(Channel::WheelSpeed)[0] - 14.0).abs() < 1e-12);
+        assert_eq!(t.get(Channel::PressureCmd), &[2e6]);
+        assert_eq!(t.get(Channel::Segment), &[1.0]);
+        assert!(t.get(Channel::MuEst)[0].is_nan());
+        let mut buf = Vec::new();
+        t.write_csv(&mut buf).unwrap();
+        let text = String::from_utf8(buf).unwrap();
+        let mut lines = text.lines();
+        assert!(lines.next().unwrap().starts_with("t_s,belt_speed_mps,"));
+        assert!(lines.next().unwrap().starts_with("0.5,20,"));
+    }
+}
