@@ -1,0 +1,392 @@
+//! The bench itself: wheel on a flat belt (paper eq. 2–3), brake, surface, schedules and sensors.
+
+use crate::brake::{Actuator, BrakeModel};
+use crate::error::PlantError;
+use crate::friction::Road;
+use crate::params::{BenchParams, Integrator};
+use crate::schedule::Schedule;
+use crate::sensors::{SensorParams, Sensors};
+use crate::surface::{SurfacePoint, SurfaceSchedule};
+use absbench_core::conventions::{SLIP_SPEED_FLOOR_MPS, slip};
+use absbench_core::{Measurement, Truth};
+
+/// Below this belt speed a run is over whatever `stop_speed_mps` says, m/s: under the slip guard
+/// the tire force vanishes with the speed, so the belt would only creep towards 0.
+pub const STANDSTILL_MPS: f64 = 1e-3;
+
+/// Largest RK4 stability step `λ·h` used when sizing sub-steps (RK4's real-axis limit is ≈ 2.785).
+const RK4_STABLE_LAMBDA_H: f64 = 2.5;
+
+/// Upper bound on RK4 sub-steps per plant step.
+const RK4_MAX_SUBSTEPS: f64 = 256.0;
+
+/// Everything needed to build a [`Bench`]: parameters, brake, surface, Table I schedules, sensors.
+///
+/// `Default`: MODEL.md parameters, hydraulic brake, dry asphalt (Burckhardt), constant 3200 N load,
+/// pad factor 1, realistic sensors, initial belt speed 27.2 m/s.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchConfig {
+    /// Physical parameters.
+    pub params: BenchParams,
+    /// How the command reaches the caliper.
+    pub brake: BrakeModel,
+    /// The belt surface over the run.
+    pub surface: SurfaceSchedule,
+    /// Vertical load Fz over time, N (Table I).
+    pub normal_load: Schedule,
+    /// Brake-pad friction factor over time, multiplying KB (dimensionless, nominal 1; Table I's
+    /// "variation in the adhesion of brake pads").
+    pub pad_friction: Schedule,
+    /// Sensors.
+    pub sensors: SensorParams,
+    /// Initial belt speed v0, m/s; the wheel starts rolling freely at ω0 = v0/re. Default 27.2.
+    pub initial_speed_mps: f64,
+}
+
+impl Default for BenchConfig {
+    fn default() -> Self {
+        let params = BenchParams::default();
+        Self::new(
+            params,
+            SurfaceSchedule::constant(Road::DryAsphalt.burckhardt()),
+        )
+    }
+}
+
+impl BenchConfig {
+    /// A configuration with the given parameters and surface: hydraulic brake, constant load
+    /// `params.normal_load_n`, pad factor 1, realistic sensors, v0 = 27.2 m/s.
+    #[must_use]
+    pub fn new(params: BenchParams, surface: SurfaceSchedule) -> Self {
+        Self {
+            params,
+            brake: BrakeModel::default(),
+            surface,
+            normal_load: Schedule::constant(params.normal_load_n),
+            pad_friction: Schedule::constant(1.0),
+            sensors: SensorParams::default(),
+            initial_speed_mps: 27.2,
+        }
+    }
+
+    /// Checks everything.
+    ///
+    /// # Errors
+    ///
+    /// [`PlantError::InvalidParam`] naming the field and value, from [`BenchParams::validate`],
+    /// [`crate::HydraulicParams::validate`], [`SensorParams::validate`], the load (must lie in
+    /// [0, 1e6] N) and pad-friction (in [0, 10]) schedules, and the initial speed (finite, in [0, 200]
+    /// m/s).
+    pub fn validate(&self) -> Result<(), PlantError> {
+        self.params.validate()?;
+        if let BrakeModel::Hydraulic(h) = &self.brake {
+            h.validate()?;
+        }
+        self.sensors.validate()?;
+        self.normal_load.validate_range("normal_load_n", 0.0, 1e6)?;
+        self.pad_friction
+            .validate_range("pad_friction", 0.0, 10.0)?;
+        let v0 = self.initial_speed_mps;
+        if !(v0.is_finite() && (0.0..=200.0).contains(&v0)) {
+            return Err(PlantError::param(
+                "initial_speed_mps",
+                v0,
+                "must be finite and in [0, 200] m/s",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What a plant step reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepOutcome {
+    /// The belt is still moving.
+    Running,
+    /// The belt speed is at or below `stop_speed_mps` (or [`STANDSTILL_MPS`]): the run is over.
+    /// Stepping further is allowed; the bench stays at rest under braking.
+    Stopped,
+}
+
+/// The bench's true state after a step, for traces and metrics. Controllers never see it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BenchState {
+    /// Time, s (`tick · dt_s`).
+    pub t_s: f64,
+    /// Belt surface speed v, m/s (≥ 0).
+    pub belt_speed_mps: f64,
+    /// Belt travel since the start, m.
+    pub belt_distance_m: f64,
+    /// Wheel angular speed ω, rad/s (≥ 0).
+    pub wheel_omega_rad_s: f64,
+    /// Wheel angle since the start, rad.
+    pub wheel_angle_rad: f64,
+    /// Slip s by eq. 1 with the low-speed guard (dimensionless).
+    pub slip: f64,
+    /// Friction coefficient µ(s) in use (dimensionless).
+    pub mu: f64,
+    /// Peak µ* of the surface under the wheel (during a ramp: of the blended curve).
+    pub peak_mu: f64,
+    /// Slip s* at that peak.
+    pub peak_slip: f64,
+    /// The last pressure command, Pa (before clipping).
+    pub commanded_pressure_pa: f64,
+    /// Caliper pressure PB, Pa, in [0, p_max].
+    pub caliper_pressure_pa: f64,
+    /// Brake torque TB = KB·pad·PB, N·m.
+    pub brake_torque_nm: f64,
+    /// Longitudinal tire force Fx = µ·Fz, N.
+    pub tire_force_n: f64,
+    /// Belt deceleration Fx·RT²/IB, m/s².
+    pub belt_decel_mps2: f64,
+    /// Vertical load Fz, N.
+    pub normal_load_n: f64,
+    /// Pad friction factor (dimensionless).
+    pub pad_friction: f64,
+    /// Index of the surface segment under the wheel.
+    pub segment: usize,
+    /// Blend weight of that segment, in [0, 1] (below 1 during a ramp).
+    pub surface_weight: f64,
+    /// Whether the wheel is locked (ω = 0 held by the brake).
+    pub wheel_locked: bool,
+}
+
+/// The IMMa tire test bench: a wheel braked on a flat steel belt driven by drums.
+///
+/// Step it at `dt_s` with [`Bench::step`]; between steps a sampled controller reads
+/// [`Bench::measure`] and its command is held. [`Bench::state`] and [`Bench::truth`] give the true
+/// state for traces, metrics and oracle controllers.
+///
+/// # Model
+///
+/// Paper eq. 2–3 with TM = 0 (see [`BenchParams`]). A locked wheel (ω = 0 and TB ≥ Fx·re) stays
+/// locked: the brake's static friction holds it, and slip is 1. ω ≥ 0 always. Sign conventions:
+/// [`absbench_core::conventions`].
+#[derive(Debug, Clone)]
+pub struct Bench {
+    cfg: BenchConfig,
+    actuator: Actuator,
+    sensors: Sensors,
+    state: BenchState,
+    mu_slope: f64,
+    tick: u64,
+    belt_gain_m_per_kg: f64,
+}
+
+impl Bench {
+    /// Validates the configuration and builds the bench at t = 0: belt at `initial_speed_mps`,
+    /// wheel rolling freely, no brake pressure.
+    ///
+    /// # Errors
+    ///
+    /// Everything [`BenchConfig::validate`] rejects.
+    pub fn new(config: BenchConfig) -> Result<Bench, PlantError> {
+        config.validate()?;
+        let p = config.params;
+        let v0 = config.initial_speed_mps;
+        let omega0 = v0 / p.rolling_radius_m;
+        let actuator = Actuator::new(&config.brake, p.max_pressure_pa, p.dt_s);
+        let sensors = Sensors::new(config.sensors, omega0);
+        let mut bench = Bench {
+            actuator,
+            sensors,
+            state: BenchState {
+                belt_speed_mps: v0,
+                wheel_omega_rad_s: omega0,
+                ..BenchState::default()
+            },
+            mu_slope: 0.0,
+            tick: 0,
+            belt_gain_m_per_kg: p.drum_radius_m * p.drum_radius_m / p.belt_inertia_kg_m2,
+            cfg: config,
+        };
+        bench.update_derived(0.0);
+        Ok(bench)
+    }
+
+    /// The configuration the bench was built from.
+    #[must_use]
+    pub fn config(&self) -> &BenchConfig {
+        &self.cfg
+    }
+
+    /// The plant step, s.
+    #[must_use]
+    pub fn dt_s(&self) -> f64 {
+        self.cfg.params.dt_s
+    }
+
+    /// Steps taken since the start.
+    #[must_use]
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    /// Time since the start, s: `tick as f64 * dt_s` (never accumulated).
+    #[must_use]
+    pub fn t_s(&self) -> f64 {
+        self.tick as f64 * self.cfg.params.dt_s
+    }
+
+    /// The true state (for traces and metrics).
+    #[must_use]
+    pub fn state(&self) -> &BenchState {
+        &self.state
+    }
+
+    /// Whether the run is over: belt speed at or below `stop_speed_mps` or [`STANDSTILL_MPS`].
+    #[must_use]
+    pub fn is_stopped(&self) -> bool {
+        let v = self.state.belt_speed_mps;
+        v <= self.cfg.params.stop_speed_mps || v <= STANDSTILL_MPS
+    }
+
+    /// What a controller may see now: the sensors' readings, with `truth: None`. Draws the pressure
+    /// and belt-speed noise from the seeded stream. No allocation.
+    pub fn measure(&mut self, driver_demand_pa: f64) -> Measurement {
+        let t_s = self.t_s();
+        let s = &self.state;
+        let wheel = self.sensors.wheel_speed(t_s, s.wheel_omega_rad_s);
+        let (caliper, belt) = (s.caliper_pressure_pa, s.belt_speed_mps);
+        let brake_pressure_pa = self.sensors.pressure(caliper);
+        let belt_speed_mps = self.sensors.belt_speed(belt);
+        Measurement {
+            t_s,
+            wheel_omega_rad_s: wheel,
+            brake_pressure_pa,
+            driver_demand_pa,
+            belt_speed_mps,
+            truth: None,
+        }
+    }
+
+    /// The ground truth an oracle controller may know.
+    #[must_use]
+    pub fn truth(&self) -> Truth {
+        let s = &self.state;
+        Truth {
+            belt_speed_mps: s.belt_speed_mps,
+            wheel_omega_rad_s: s.wheel_omega_rad_s,
+            peak_slip: s.peak_slip,
+            peak_mu: s.peak_mu,
+            caliper_pressure_pa: s.caliper_pressure_pa,
+        }
+    }
+
+    /// Advances one plant step `dt_s` with the pressure command held over it. No allocation, no
+    /// panic; a NaN command counts as 0, the actuator clips the rest to [0, p_max].
+    pub fn step(&mut self, pressure_command_pa: f64) -> StepOutcome {
+        let p = self.cfg.params;
+        let dt = p.dt_s;
+        let s0 = self.state;
+        let pb = self.actuator.step(pressure_command_pa);
+        let tb = p.brake_gain_nm_per_pa * s0.pad_friction * pb;
+        let fz = s0.normal_load_n;
+        let at = SurfacePoint {
+            index: s0.segment,
+            weight: s0.surface_weight,
+        };
+        let (v1, w1) = match p.integrator {
+            Integrator::SemiImplicitEuler => self.semi_implicit_euler(&s0, fz, tb),
+            Integrator::Rk4 => self.rk4(&s0, at, fz, tb),
+        };
+        let t0 = self.t_s();
+        let angle1 = s0.wheel_angle_rad + 0.5 * dt * (s0.wheel_omega_rad_s + w1);
+        self.sensors.on_step(t0, dt, s0.wheel_angle_rad, angle1);
+        self.tick += 1;
+        let st = &mut self.state;
+        st.belt_distance_m += 0.5 * dt * (s0.belt_speed_mps + v1);
+        st.belt_speed_mps = v1;
+        st.wheel_omega_rad_s = w1;
+        st.wheel_angle_rad = angle1;
+        st.commanded_pressure_pa = pressure_command_pa;
+        st.caliper_pressure_pa = pb;
+        st.wheel_locked = w1 == 0.0 && s0.belt_speed_mps > 0.0;
+        let t1 = self.t_s();
+        self.update_derived(t1);
+        if self.is_stopped() {
+            StepOutcome::Stopped
+        } else {
+            StepOutcome::Running
+        }
+    }
+
+    /// Recomputes the quantities that follow from (t, v, ω, d, PB): schedules, surface, slip, µ.
+    fn update_derived(&mut self, t_s: f64) {
+        let p = &self.cfg.params;
+        let st = &mut self.state;
+        st.t_s = t_s;
+        st.normal_load_n = self.cfg.normal_load.at(t_s);
+        st.pad_friction = self.cfg.pad_friction.at(t_s);
+        let at = self.cfg.surface.locate(t_s, st.belt_distance_m);
+        st.segment = at.index;
+        st.surface_weight = at.weight;
+        (st.peak_slip, st.peak_mu) = self.cfg.surface.peak(at);
+        st.slip = slip(st.belt_speed_mps, st.wheel_omega_rad_s, p.rolling_radius_m);
+        let (mu, slope) = self.cfg.surface.mu_and_slope(at, st.slip);
+        st.mu = mu;
+        self.mu_slope = slope;
+        st.tire_force_n = mu * st.normal_load_n;
+        st.belt_decel_mps2 = st.tire_force_n * self.belt_gain_m_per_kg;
+        st.brake_torque_nm = p.brake_gain_nm_per_pa * st.pad_friction * st.caliper_pressure_pa;
+    }
+
+    /// Linearly implicit Euler on ω (through dFx/dω = −Fz·re·µ'(s)/v), explicit Euler on v.
+    fn semi_implicit_euler(&self, s0: &BenchState, fz: f64, tb: f64) -> (f64, f64) {
+        let p = &self.cfg.params;
+        let dt = p.dt_s;
+        let re = p.rolling_radius_m;
+        let fx = s0.mu * fz;
+        let tire_torque = fx * re;
+        let w0 = s0.wheel_omega_rad_s;
+        let w1 = if w0 <= 0.0 && tire_torque <= tb {
+            // Static friction of the brake holds the locked wheel.
+            0.0
+        } else {
+            let f = (tire_torque - tb) / p.wheel_inertia_kg_m2;
+            let k = fz * re * re * self.mu_slope
+                / (p.wheel_inertia_kg_m2 * s0.belt_speed_mps.max(SLIP_SPEED_FLOOR_MPS));
+            (w0 + dt * f / (1.0 + dt * k.max(0.0))).max(0.0)
+        };
+        let v1 = (s0.belt_speed_mps - dt * self.belt_gain_m_per_kg * fx).max(0.0);
+        (v1, w1)
+    }
+
+    /// Classic RK4 on (v, ω) with the surface, load, pad factor and pressure frozen over the step;
+    /// sub-stepped at low speed to stay inside RK4's stability region.
+    fn rk4(&self, s0: &BenchState, at: SurfacePoint, fz: f64, tb: f64) -> (f64, f64) {
+        let p = &self.cfg.params;
+        let re = p.rolling_radius_m;
+        let iw = p.wheel_inertia_kg_m2;
+        let gain = self.belt_gain_m_per_kg;
+        let surface = &self.cfg.surface;
+        let deriv = |v: f64, w: f64| -> (f64, f64) {
+            let v = v.max(0.0);
+            let w = w.max(0.0);
+            let (mu, _) = surface.mu_and_slope(at, slip(v, w, re));
+            let fx = mu * fz;
+            let dw = if w <= 0.0 && fx * re <= tb {
+                0.0
+            } else {
+                (fx * re - tb) / iw
+            };
+            (-gain * fx, dw)
+        };
+        let v0 = s0.belt_speed_mps;
+        let lambda = fz * re * re * surface.max_slope() / (iw * v0.max(SLIP_SPEED_FLOOR_MPS));
+        let n = (p.dt_s * lambda / RK4_STABLE_LAMBDA_H)
+            .ceil()
+            .clamp(1.0, RK4_MAX_SUBSTEPS);
+        let h = p.dt_s / n;
+        let (mut v, mut w) = (v0, s0.wheel_omega_rad_s);
+        for _ in 0..n as u32 {
+            let (a1, b1) = deriv(v, w);
+            let (a2, b2) = deriv(v + 0.5 * h * a1, w + 0.5 * h * b1);
+            let (a3, b3) = deriv(v + 0.5 * h * a2, w + 0.5 * h * b2);
+            let (a4, b4) = deriv(v + h * a3, w + h * b3);
+            v = (v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)).max(0.0);
+            w = (w + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)).max(0.0);
+        }
+        (v, w)
+    }
+}

@@ -1,0 +1,225 @@
+//! The hydraulic brake: proportional valve, lines and caliper (paper Section II, Fig. 4).
+
+use crate::error::{PlantError, non_negative, positive};
+
+/// Parameters of the proportional valve and hydraulics between the pressure command and the caliper.
+/// `Default` is MODEL.md §1 (10 ms dead time, 20 ms lag) with rate limits chosen for the design.
+///
+/// # Model
+///
+/// `PB(t)` follows the command delayed by the dead time, through a first-order lag
+/// `τ·dPB/dt = Pcmd(t − Td) − PB`, discretised exactly per step, with the change per step limited to
+/// `rise_rate_pa_per_s·dt` upwards and `fall_rate_pa_per_s·dt` downwards, and `PB ∈ [0, p_max]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HydraulicParams {
+    /// Transport delay of the valve and lines, s (rounded to whole plant steps). Default 0.010.
+    pub dead_time_s: f64,
+    /// First-order time constant τ, s (0: no lag). Default 0.020.
+    pub time_constant_s: f64,
+    /// Largest pressure rise rate, Pa/s. Default 1.5e8 (1500 bar/s).
+    pub rise_rate_pa_per_s: f64,
+    /// Largest pressure fall (dump) rate, Pa/s. Default 3e8 (3000 bar/s).
+    pub fall_rate_pa_per_s: f64,
+}
+
+impl Default for HydraulicParams {
+    fn default() -> Self {
+        Self {
+            dead_time_s: 0.010,
+            time_constant_s: 0.020,
+            rise_rate_pa_per_s: 1.5e8,
+            fall_rate_pa_per_s: 3.0e8,
+        }
+    }
+}
+
+impl HydraulicParams {
+    /// Checks every field.
+    ///
+    /// # Errors
+    ///
+    /// [`PlantError::InvalidParam`] (`hydraulic.<field>`): negative or non-finite times, dead time
+    /// above 1 s, rates that are not positive.
+    pub fn validate(&self) -> Result<(), PlantError> {
+        non_negative("hydraulic.dead_time_s", self.dead_time_s)?;
+        if self.dead_time_s > 1.0 {
+            return Err(PlantError::param(
+                "hydraulic.dead_time_s",
+                self.dead_time_s,
+                "must be at most 1 s",
+            ));
+        }
+        non_negative("hydraulic.time_constant_s", self.time_constant_s)?;
+        positive("hydraulic.rise_rate_pa_per_s", self.rise_rate_pa_per_s)?;
+        positive("hydraulic.fall_rate_pa_per_s", self.fall_rate_pa_per_s)
+    }
+}
+
+/// How the pressure command reaches the caliper.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BrakeModel {
+    /// The caliper pressure equals the command, clipped to [0, p_max] (the "simulated" model).
+    Ideal,
+    /// Proportional valve with dead time, lag and rate limits (the "real" bench).
+    Hydraulic(HydraulicParams),
+}
+
+impl Default for BrakeModel {
+    fn default() -> Self {
+        Self::Hydraulic(HydraulicParams::default())
+    }
+}
+
+/// The actuator's state. Built once; [`Actuator::step`] does not allocate.
+#[derive(Debug, Clone)]
+pub(crate) struct Actuator {
+    max_pressure_pa: f64,
+    hydraulic: bool,
+    /// Dead-time ring buffer (empty for no delay).
+    delay: Vec<f64>,
+    head: usize,
+    alpha: f64,
+    max_rise_pa: f64,
+    max_fall_pa: f64,
+    pressure_pa: f64,
+}
+
+impl Actuator {
+    pub(crate) fn new(model: &BrakeModel, max_pressure_pa: f64, dt_s: f64) -> Self {
+        match *model {
+            BrakeModel::Ideal => Self {
+                max_pressure_pa,
+                hydraulic: false,
+                delay: Vec::new(),
+                head: 0,
+                alpha: 1.0,
+                max_rise_pa: f64::INFINITY,
+                max_fall_pa: f64::INFINITY,
+                pressure_pa: 0.0,
+            },
+            BrakeModel::Hydraulic(h) => {
+                let n = (h.dead_time_s / dt_s).round() as usize;
+                let alpha = if h.time_constant_s > 0.0 {
+                    1.0 - (-dt_s / h.time_constant_s).exp()
+                } else {
+                    1.0
+                };
+                Self {
+                    max_pressure_pa,
+                    hydraulic: true,
+                    delay: vec![0.0; n],
+                    head: 0,
+                    alpha,
+                    max_rise_pa: h.rise_rate_pa_per_s * dt_s,
+                    max_fall_pa: h.fall_rate_pa_per_s * dt_s,
+                    pressure_pa: 0.0,
+                }
+            }
+        }
+    }
+
+    /// Caliper pressure, Pa.
+    #[cfg(test)]
+    pub(crate) fn pressure_pa(&self) -> f64 {
+        self.pressure_pa
+    }
+
+    /// Advances one plant step with the given command; returns the new caliper pressure.
+    pub(crate) fn step(&mut self, command_pa: f64) -> f64 {
+        let cmd = if command_pa.is_nan() {
+            0.0
+        } else {
+            command_pa.clamp(0.0, self.max_pressure_pa)
+        };
+        if !self.hydraulic {
+            self.pressure_pa = cmd;
+            return cmd;
+        }
+        let delayed = if self.delay.is_empty() {
+            cmd
+        } else {
+            let out = self.delay[self.head];
+            self.delay[self.head] = cmd;
+            self.head = (self.head + 1) % self.delay.len();
+            out
+        };
+        let change =
+            (self.alpha * (delayed - self.pressure_pa)).clamp(-self.max_fall_pa, self.max_rise_pa);
+        self.pressure_pa = (self.pressure_pa + change).clamp(0.0, self.max_pressure_pa);
+        self.pressure_pa
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    const DT: f64 = 1e-4;
+
+    #[test]
+    fn ideal_clips() {
+        let mut a = Actuator::new(&BrakeModel::Ideal, 1e7, DT);
+        assert_eq!(a.step(5e6), 5e6);
+        assert_eq!(a.step(2e7), 1e7);
+        assert_eq!(a.step(-1.0), 0.0);
+        assert_eq!(a.step(f64::NAN), 0.0);
+    }
+
+    #[test]
+    fn dead_time_then_first_order_lag() {
+        let h = HydraulicParams {
+            rise_rate_pa_per_s: 1e12,
+            fall_rate_pa_per_s: 1e12,
+            ..HydraulicParams::default()
+        };
+        let mut a = Actuator::new(&BrakeModel::Hydraulic(h), 1e7, DT);
+        // 100 steps of dead time: nothing happens.
+        for _ in 0..100 {
+            assert_eq!(a.step(5e6), 0.0);
+        }
+        // Then p(k) = 5e6·(1 − e^(−k·dt/τ)).
+        let mut p = 0.0;
+        for _ in 0..200 {
+            p = a.step(5e6);
+        }
+        assert_relative_eq!(
+            p,
+            5e6 * (1.0 - (-200.0 * DT / 0.02_f64).exp()),
+            max_relative = 1e-9
+        );
+    }
+
+    #[test]
+    fn rate_limits_and_bounds() {
+        let h = HydraulicParams {
+            dead_time_s: 0.0,
+            time_constant_s: 0.0,
+            ..HydraulicParams::default()
+        };
+        let mut a = Actuator::new(&BrakeModel::Hydraulic(h), 1e7, DT);
+        let p1 = a.step(1e9);
+        assert_relative_eq!(p1, 1.5e8 * DT, max_relative = 1e-12);
+        for _ in 0..10_000 {
+            let p = a.step(1e9);
+            assert!((0.0..=1e7).contains(&p));
+        }
+        assert_eq!(a.pressure_pa(), 1e7);
+        let p2 = a.step(0.0);
+        assert_relative_eq!(1e7 - p2, 3e8 * DT, max_relative = 1e-9);
+        for _ in 0..10_000 {
+            assert!(a.step(-5.0) >= 0.0);
+        }
+        assert_eq!(a.pressure_pa(), 0.0);
+    }
+
+    #[test]
+    fn validation_names_fields() {
+        let h = HydraulicParams {
+            time_constant_s: -0.1,
+            ..HydraulicParams::default()
+        };
+        let msg = h.validate().unwrap_err().to_string();
+        assert!(msg.contains("hydraulic.time_constant_s") && msg.contains("-0.1"));
+    }
+}
