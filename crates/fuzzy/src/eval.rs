@@ -1,0 +1,614 @@
+//! Validation, the precompiled evaluation plan and the hot path.
+//!
+//! At load time every Mamdani output term (and its complement, for negated consequents) is
+//! sampled once on the output grid, so inference is a handful of min/max passes over small
+//! tables. With max aggregation, the implied sets of all rules that share a consequent collapse
+//! exactly into one (`max_r min(w_r, µ) = min(max_r w_r, µ)`, and likewise for `prod`, since
+//! rounding is monotone), and only the samples where some fired term is non-zero are visited.
+//! Zero terms add exact zeros to the sums, so skipping them changes no bit of the result.
+
+use crate::{
+    AggMethod, AndMethod, Connection, DefuzzMethod, FisParts, FisType, ImpMethod, OrMethod,
+};
+
+/// Checks a definition; the message names the first problem.
+pub(crate) fn validate(p: &FisParts) -> Result<(), String> {
+    let n_in = p.inputs.len();
+    let n_out = p.outputs.len();
+    let mamdani = p.kind == FisType::Mamdani;
+    if mamdani == p.defuzz_method.is_sugeno() {
+        return Err(format!(
+            "defuzzification method '{}' does not suit a {} system",
+            p.defuzz_method, p.kind
+        ));
+    }
+    for (what, vars) in [("input", &p.inputs), ("output", &p.outputs)] {
+        for v in vars.iter() {
+            let [lo, hi] = v.range;
+            if !lo.is_finite() || !hi.is_finite() {
+                return Err(format!(
+                    "{what} '{}': range bounds must be finite numbers",
+                    v.name
+                ));
+            }
+            if lo > hi {
+                return Err(format!(
+                    "{what} '{}': range [{lo} {hi}] has min > max",
+                    v.name
+                ));
+            }
+            for t in &v.terms {
+                let sugeno_out = what == "output" && !mamdani;
+                if t.mf.is_sugeno_output() != sugeno_out {
+                    return Err(if sugeno_out {
+                        format!(
+                            "output '{}' term '{}': a sugeno output term must be constant or linear, not {}",
+                            v.name,
+                            t.name,
+                            t.mf.type_name()
+                        )
+                    } else {
+                        format!(
+                            "{what} '{}' term '{}': {} is only allowed for sugeno outputs",
+                            v.name,
+                            t.name,
+                            t.mf.type_name()
+                        )
+                    });
+                }
+                let params = t.mf.params();
+                if let Err(e) = crate::MembershipFn::from_name(t.mf.type_name(), &params, n_in) {
+                    let msg = match e {
+                        crate::MfError::Unknown(n) => format!("unknown membership function '{n}'"),
+                        crate::MfError::Invalid(m) => m,
+                    };
+                    return Err(format!("{what} '{}' term '{}': {msg}", v.name, t.name));
+                }
+            }
+        }
+    }
+    for (i, r) in p.rules.iter().enumerate() {
+        let n = i + 1;
+        if r.antecedents.len() != n_in || r.consequents.len() != n_out {
+            return Err(format!(
+                "rule {n}: has {} antecedents and {} consequents, the system has {n_in} inputs and {n_out} outputs",
+                r.antecedents.len(),
+                r.consequents.len()
+            ));
+        }
+        if !(r.weight >= 0.0 && r.weight <= 1.0) {
+            return Err(format!("rule {n}: weight {} is not in [0, 1]", r.weight));
+        }
+        for (what, refs, vars) in [
+            ("input", &r.antecedents, &p.inputs),
+            ("output", &r.consequents, &p.outputs),
+        ] {
+            for (k, (&t, v)) in refs.iter().zip(vars.iter()).enumerate() {
+                let idx = t.unsigned_abs() as usize;
+                if idx > v.terms.len() {
+                    return Err(format!(
+                        "rule {n}: {what} {} ('{}') has no term {idx} (it has {})",
+                        k + 1,
+                        v.name,
+                        v.terms.len()
+                    ));
+                }
+                if what == "output" && t < 0 && !mamdani {
+                    return Err(format!("rule {n}: a sugeno consequent cannot be negated"));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// No slot (a 0 consequent).
+const NONE: u32 = u32::MAX;
+
+/// One Mamdani output, precompiled.
+#[derive(Debug, Clone)]
+struct OutPlan {
+    /// The sample points, Octave's `linspace(min, max, n)`.
+    x: Vec<f64>,
+    /// `2 · terms` rows of `x.len()` samples: term k at row `2k`, its complement at `2k + 1`.
+    table: Vec<f64>,
+    /// Per row, the inclusive index range outside which the row is 0 (`lo > hi` when all 0).
+    span: Vec<(u32, u32)>,
+    /// First slot of this output in the global strength vector.
+    slot_off: usize,
+    /// Number of slots (rows).
+    n_slots: usize,
+    /// Range midpoint: the result when nothing fired.
+    mid: f64,
+}
+
+/// The precompiled evaluation plan of a [`crate::Fis`].
+#[derive(Debug, Clone)]
+pub(crate) struct Plan {
+    /// Per input-term degree, the input it reads.
+    deg_input: Vec<u32>,
+    /// Flattened antecedents: (degree index, negated).
+    ant: Vec<(u32, bool)>,
+    /// `ant[ant_start[r]..ant_start[r+1]]` belongs to rule r.
+    ant_start: Vec<u32>,
+    /// Rule connections.
+    conn: Vec<Connection>,
+    /// Rule weights.
+    weight: Vec<f64>,
+    /// `cons[r * n_out + j]`: global slot (Mamdani) or term index (Sugeno) of rule r's consequent
+    /// for output j, or [`NONE`].
+    cons: Vec<u32>,
+    n_out: usize,
+    n_slots: usize,
+    points: usize,
+    outs: Vec<OutPlan>,
+    max_agg_fast: bool,
+}
+
+/// Per-caller buffers for [`crate::Fis::eval_into`], made by [`crate::Fis::scratch`].
+#[derive(Debug, Clone)]
+pub struct Scratch {
+    degrees: Vec<f64>,
+    firing: Vec<f64>,
+    strength: Vec<f64>,
+    mu: Vec<f64>,
+    active: Vec<u32>,
+}
+
+impl Scratch {
+    /// The membership degree of every input term from the last evaluation, input by input in
+    /// term order (NaN-free).
+    #[must_use]
+    pub fn degrees(&self) -> &[f64] {
+        &self.degrees
+    }
+
+    /// The firing strength of every rule from the last evaluation (weight included).
+    #[must_use]
+    pub fn firing(&self) -> &[f64] {
+        &self.firing
+    }
+}
+
+/// Octave's (7.x) `linspace`: built symmetrically from both ends, exact ends and midpoint.
+pub(crate) fn linspace(x1: f64, x2: f64, n: usize) -> Vec<f64> {
+    if n == 1 {
+        return vec![x2];
+    }
+    if x1 == x2 {
+        return vec![x2; n];
+    }
+    let mut v = vec![0.0; n];
+    v[0] = x1;
+    v[n - 1] = x2;
+    let delta = (x2 - x1) / (n - 1) as f64;
+    let n2 = n / 2;
+    for i in 1..n2 {
+        v[i] = x1 + i as f64 * delta;
+        v[n - 1 - i] = x2 - i as f64 * delta;
+    }
+    if n % 2 == 1 {
+        v[n2] = if x1 == -x2 { 0.0 } else { (x1 + x2) / 2.0 };
+    }
+    v
+}
+
+impl Plan {
+    pub(crate) fn build(p: &FisParts, points: usize) -> Self {
+        let n_out = p.outputs.len();
+        let mut deg_input = Vec::new();
+        let mut in_off = Vec::new();
+        for (j, v) in p.inputs.iter().enumerate() {
+            in_off.push(deg_input.len());
+            deg_input.extend(std::iter::repeat_n(j as u32, v.terms.len()));
+        }
+        let mut ant = Vec::new();
+        let mut ant_start = vec![0u32];
+        for r in &p.rules {
+            for (j, &t) in r.antecedents.iter().enumerate() {
+                if t != 0 {
+                    ant.push(((in_off[j] + t.unsigned_abs() as usize - 1) as u32, t < 0));
+                }
+            }
+            ant_start.push(ant.len() as u32);
+        }
+        let mamdani = p.kind == FisType::Mamdani;
+        let mut outs = Vec::new();
+        let mut slot_off = 0;
+        if mamdani {
+            for v in &p.outputs {
+                let x = linspace(v.range[0], v.range[1], points);
+                let n_slots = 2 * v.terms.len();
+                let mut table = Vec::with_capacity(n_slots * points);
+                let mut span = Vec::with_capacity(n_slots);
+                for t in &v.terms {
+                    for neg in [false, true] {
+                        let row: Vec<f64> = x
+                            .iter()
+                            .map(|&xi| {
+                                let m = t.mf.eval(xi);
+                                let m = if m.is_nan() { 0.0 } else { m };
+                                if neg { 1.0 - m } else { m }
+                            })
+                            .collect();
+                        let lo = row.iter().position(|&m| m != 0.0);
+                        let hi = row.iter().rposition(|&m| m != 0.0);
+                        span.push(match (lo, hi) {
+                            (Some(lo), Some(hi)) => (lo as u32, hi as u32),
+                            _ => (1, 0),
+                        });
+                        table.extend(row);
+                    }
+                }
+                outs.push(OutPlan {
+                    x,
+                    table,
+                    span,
+                    slot_off,
+                    n_slots,
+                    mid: v.midpoint(),
+                });
+                slot_off += n_slots;
+            }
+        }
+        let mut cons = Vec::with_capacity(p.rules.len() * n_out);
+        for r in &p.rules {
+            for (j, &c) in r.consequents.iter().enumerate() {
+                cons.push(if c == 0 {
+                    NONE
+                } else if mamdani {
+                    (outs[j].slot_off + 2 * (c.unsigned_abs() as usize - 1) + usize::from(c < 0))
+                        as u32
+                } else {
+                    c.unsigned_abs() - 1
+                });
+            }
+        }
+        Plan {
+            deg_input,
+            ant,
+            ant_start,
+            conn: p.rules.iter().map(|r| r.connection).collect(),
+            weight: p.rules.iter().map(|r| r.weight).collect(),
+            cons,
+            n_out,
+            n_slots: slot_off,
+            points,
+            max_agg_fast: p.agg_method == AggMethod::Max,
+            outs,
+        }
+    }
+
+    pub(crate) fn scratch(&self) -> Scratch {
+        let max_slots = self.outs.iter().map(|o| o.n_slots).max().unwrap_or(0);
+        Scratch {
+            degrees: vec![0.0; self.deg_input.len()],
+            firing: vec![0.0; self.weight.len()],
+            strength: vec![0.0; self.n_slots],
+            mu: vec![0.0; self.points],
+            active: vec![0; max_slots],
+        }
+    }
+
+    pub(crate) fn eval(&self, p: &FisParts, inputs: &[f64], s: &mut Scratch, outputs: &mut [f64]) {
+        assert!(
+            s.degrees.len() == self.deg_input.len()
+                && s.firing.len() == self.weight.len()
+                && s.strength.len() == self.n_slots
+                && s.mu.len() == self.points,
+            "eval_into: scratch was made by a different system"
+        );
+        if inputs.iter().any(|x| x.is_nan()) {
+            outputs.fill(f64::NAN);
+            return;
+        }
+        // 1. Fuzzify every input term once.
+        let mut d = 0;
+        for (v, &x) in p.inputs.iter().zip(inputs) {
+            for t in &v.terms {
+                let m = t.mf.eval(x);
+                // NaN only for infinite inputs with degenerate parameters: count it as 0.
+                s.degrees[d] = if m.is_nan() { 0.0 } else { m };
+                d += 1;
+            }
+        }
+        // 2. Firing strengths.
+        for r in 0..self.weight.len() {
+            let ants = &self.ant[self.ant_start[r] as usize..self.ant_start[r + 1] as usize];
+            let acc = match self.conn[r] {
+                Connection::And => {
+                    let mut acc = 1.0f64;
+                    for &(i, neg) in ants {
+                        let m = s.degrees[i as usize];
+                        let m = if neg { 1.0 - m } else { m };
+                        acc = match p.and_method {
+                            AndMethod::Min => {
+                                if m < acc {
+                                    m
+                                } else {
+                                    acc
+                                }
+                            }
+                            AndMethod::Prod => acc * m,
+                        };
+                    }
+                    acc
+                }
+                Connection::Or => {
+                    let mut acc = 0.0f64;
+                    for &(i, neg) in ants {
+                        let m = s.degrees[i as usize];
+                        let m = if neg { 1.0 - m } else { m };
+                        acc = match p.or_method {
+                            OrMethod::Max => {
+                                if m > acc {
+                                    m
+                                } else {
+                                    acc
+                                }
+                            }
+                            OrMethod::Probor => acc + m - acc * m,
+                        };
+                    }
+                    acc
+                }
+            };
+            s.firing[r] = self.weight[r] * acc;
+        }
+        match p.kind {
+            FisType::Mamdani => self.mamdani(p, s, outputs),
+            FisType::Sugeno => self.sugeno(p, inputs, s, outputs),
+        }
+    }
+
+    fn sugeno(&self, p: &FisParts, inputs: &[f64], s: &Scratch, outputs: &mut [f64]) {
+        for (j, (v, y)) in p.outputs.iter().zip(outputs.iter_mut()).enumerate() {
+            let mut num = 0.0;
+            let mut den = 0.0;
+            for (r, &w) in s.firing.iter().enumerate() {
+                let c = self.cons[r * self.n_out + j];
+                if c == NONE || w == 0.0 {
+                    continue;
+                }
+                let z = v.terms[c as usize].mf.sugeno_value(inputs);
+                num += w * z;
+                den += w;
+            }
+            *y = if den == 0.0 {
+                v.midpoint()
+            } else if p.defuzz_method == DefuzzMethod::Wtsum {
+                num
+            } else {
+                num / den
+            };
+        }
+    }
+
+    fn mamdani(&self, p: &FisParts, s: &mut Scratch, outputs: &mut [f64]) {
+        let n = self.points;
+        let prod_imp = p.imp_method == ImpMethod::Prod;
+        if self.max_agg_fast {
+            s.strength.fill(0.0);
+            for (r, &w) in s.firing.iter().enumerate() {
+                if w == 0.0 {
+                    continue;
+                }
+                for &c in &self.cons[r * self.n_out..(r + 1) * self.n_out] {
+                    if c != NONE && w > s.strength[c as usize] {
+                        s.strength[c as usize] = w;
+                    }
+                }
+            }
+        }
+        for (jo, (o, y)) in self.outs.iter().zip(outputs.iter_mut()).enumerate() {
+            // Union of the supports of the sets that take part.
+            let mut lo = usize::MAX;
+            let mut hi = 0usize;
+            let mut n_active = 0;
+            if self.max_agg_fast {
+                for k in 0..o.n_slots {
+                    if s.strength[o.slot_off + k] > 0.0 {
+                        let (a, b) = o.span[k];
+                        if a <= b {
+                            lo = lo.min(a as usize);
+                            hi = hi.max(b as usize);
+                            s.active[n_active] = k as u32;
+                            n_active += 1;
+                        }
+                    }
+                }
+            } else {
+                for (r, &w) in s.firing.iter().enumerate() {
+                    let c = self.cons[r * self.n_out + jo];
+                    if c != NONE && w != 0.0 {
+                        let (a, b) = o.span[c as usize - o.slot_off];
+                        if a <= b {
+                            lo = lo.min(a as usize);
+                            hi = hi.max(b as usize);
+                            n_active += 1;
+                        }
+                    }
+                }
+            }
+            if n_active == 0 || lo > hi {
+                *y = o.mid;
+                continue;
+            }
+            let mu = &mut s.mu[lo..=hi];
+            mu.fill(0.0);
+            if self.max_agg_fast {
+                for &k in &s.active[..n_active] {
+                    let w = s.strength[o.slot_off + k as usize];
+                    let (a, b) = o.span[k as usize];
+                    let (a, b) = (a as usize, b as usize);
+                    let row = &o.table[k as usize * n + a..=k as usize * n + b];
+                    let dst = &mut mu[a - lo..=b - lo];
+                    if prod_imp {
+                        for (m, &t) in dst.iter_mut().zip(row) {
+                            let v = w * t;
+                            *m = if v > *m { v } else { *m };
+                        }
+                    } else {
+                        for (m, &t) in dst.iter_mut().zip(row) {
+                            let v = if t < w { t } else { w };
+                            *m = if v > *m { v } else { *m };
+                        }
+                    }
+                }
+            } else {
+                for (r, &w) in s.firing.iter().enumerate() {
+                    let c = self.cons[r * self.n_out + jo];
+                    if c == NONE || w == 0.0 {
+                        continue;
+                    }
+                    let k = c as usize - o.slot_off;
+                    let (a, b) = o.span[k];
+                    if a > b {
+                        continue;
+                    }
+                    let (a, b) = (a as usize, b as usize);
+                    let row = &o.table[k * n + a..=k * n + b];
+                    let dst = &mut mu[a - lo..=b - lo];
+                    for (m, &t) in dst.iter_mut().zip(row) {
+                        let v = if prod_imp {
+                            w * t
+                        } else if t < w {
+                            t
+                        } else {
+                            w
+                        };
+                        *m = match p.agg_method {
+                            AggMethod::Sum => *m + v,
+                            _ => *m + v - *m * v,
+                        };
+                    }
+                }
+            }
+            *y = defuzz(p.defuzz_method, &o.x[lo..=hi], mu, o.mid);
+        }
+    }
+}
+
+/// Defuzzifies the aggregated set `mu` sampled at `x` (the part of the grid where it may be
+/// non-zero; the rest is exactly 0). `mid` is the result for an empty set.
+fn defuzz(method: DefuzzMethod, x: &[f64], mu: &[f64], mid: f64) -> f64 {
+    match method {
+        DefuzzMethod::Centroid => {
+            let mut num = 0.0;
+            let mut den = 0.0;
+            for (&xi, &m) in x.iter().zip(mu) {
+                num += xi * m;
+                den += m;
+            }
+            if den == 0.0 { mid } else { num / den }
+        }
+        DefuzzMethod::Bisector => {
+            let mut total = 0.0;
+            for &m in mu {
+                total += m;
+            }
+            if total == 0.0 {
+                return mid;
+            }
+            let half = total / 2.0;
+            let mut acc = 0.0;
+            for (&xi, &m) in x.iter().zip(mu) {
+                acc += m;
+                if acc >= half {
+                    return xi;
+                }
+            }
+            x[x.len() - 1]
+        }
+        DefuzzMethod::Mom | DefuzzMethod::Som | DefuzzMethod::Lom => {
+            let mut max = 0.0f64;
+            for &m in mu {
+                if m > max {
+                    max = m;
+                }
+            }
+            if max == 0.0 {
+                return mid;
+            }
+            match method {
+                DefuzzMethod::Mom => {
+                    let mut sum = 0.0;
+                    let mut count = 0.0;
+                    for (&xi, &m) in x.iter().zip(mu) {
+                        if m == max {
+                            sum += xi;
+                            count += 1.0;
+                        }
+                    }
+                    sum / count
+                }
+                DefuzzMethod::Som => {
+                    let mut best = f64::NAN;
+                    for (&xi, &m) in x.iter().zip(mu) {
+                        if m == max && (best.is_nan() || xi.abs() < best.abs()) {
+                            best = xi;
+                        }
+                    }
+                    best
+                }
+                _ => {
+                    let mut best = f64::NAN;
+                    for (&xi, &m) in x.iter().zip(mu) {
+                        if m == max && (best.is_nan() || xi.abs() > best.abs()) {
+                            best = xi;
+                        }
+                    }
+                    best
+                }
+            }
+        }
+        // Not reachable for a validated Mamdani system; Sugeno never comes here.
+        DefuzzMethod::Wtaver | DefuzzMethod::Wtsum => mid,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linspace_is_exact_at_ends_and_middle() {
+        let x = linspace(-1.0, 0.3, 101);
+        assert_eq!(x.len(), 101);
+        assert_eq!(x[0], -1.0);
+        assert_eq!(x[100], 0.3);
+        assert_eq!(x[50], (-1.0 + 0.3) / 2.0);
+        let y = linspace(-2.0, 2.0, 5);
+        assert_eq!(y, vec![-2.0, -1.0, 0.0, 1.0, 2.0]);
+        assert_eq!(linspace(3.0, 3.0, 4), vec![3.0; 4]);
+    }
+
+    #[test]
+    fn defuzz_methods_on_a_plateau() {
+        let x = [-2.0, -1.0, 0.0, 1.0, 2.0, 3.0];
+        let mu = [0.0, 0.5, 1.0, 1.0, 1.0, 0.2];
+        assert_eq!(defuzz(DefuzzMethod::Mom, &x, &mu, 9.0), 1.0);
+        assert_eq!(defuzz(DefuzzMethod::Som, &x, &mu, 9.0), 0.0);
+        assert_eq!(defuzz(DefuzzMethod::Lom, &x, &mu, 9.0), 2.0);
+        // total 3.7, half 1.85: running sums 0, 0.5, 1.5, 2.5 -> x = 1.
+        assert_eq!(defuzz(DefuzzMethod::Bisector, &x, &mu, 9.0), 1.0);
+        let c = defuzz(DefuzzMethod::Centroid, &x, &mu, 9.0);
+        assert!((c - (-0.5 + 0.0 + 1.0 + 2.0 + 0.6) / 3.7).abs() < 1e-15);
+        let zero = [0.0; 6];
+        for m in [
+            DefuzzMethod::Centroid,
+            DefuzzMethod::Bisector,
+            DefuzzMethod::Som,
+        ] {
+            assert_eq!(defuzz(m, &x, &zero, 9.0), 9.0);
+        }
+    }
+
+    #[test]
+    fn som_lom_pick_by_absolute_value() {
+        let x = [-3.0, -1.0, 2.0];
+        let mu = [1.0, 1.0, 1.0];
+        assert_eq!(defuzz(DefuzzMethod::Som, &x, &mu, 0.0), -1.0);
+        assert_eq!(defuzz(DefuzzMethod::Lom, &x, &mu, 0.0), -3.0);
+    }
+}

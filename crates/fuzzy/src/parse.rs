@@ -1,0 +1,782 @@
+//! The MATLAB `.fis` reader.
+//!
+//! Liberal in what it accepts (any key order, any whitespace, quoted or bare strings, comma or
+//! space separated numbers, `%` / `#` comment lines, LF / CRLF / CR line ends, optional
+//! `Version=`, unknown keys ignored), strict in what it means: every count is checked, every
+//! number must be a finite number, and every error names the line.
+
+use crate::{
+    AggMethod, AndMethod, Connection, DefuzzMethod, FisError, FisParts, FisType, ImpMethod,
+    MembershipFn, MfError, OrMethod, Rule, Term, Variable,
+};
+
+/// Largest count accepted for NumInputs / NumOutputs / NumMFs / NumRules.
+const MAX_COUNT: usize = 100_000;
+
+/// Bytes → text: rejects invalid UTF-8 (binary files), naming the line.
+pub(crate) fn decode(bytes: &[u8]) -> Result<&str, FisError> {
+    match std::str::from_utf8(bytes) {
+        Ok(t) => Ok(t),
+        Err(e) => {
+            let at = e.valid_up_to();
+            let line = bytes[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+            Err(FisError::parse(
+                line,
+                format!("not a text file (invalid utf-8 at byte {at})"),
+            ))
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    System,
+    Input(usize),
+    Output(usize),
+    Rules,
+}
+
+impl Kind {
+    fn label(self) -> String {
+        match self {
+            Kind::System => "[System]".into(),
+            Kind::Input(n) => format!("[Input{n}]"),
+            Kind::Output(n) => format!("[Output{n}]"),
+            Kind::Rules => "[Rules]".into(),
+        }
+    }
+}
+
+/// A `key=value` line.
+struct Entry<'a> {
+    line: usize,
+    key: &'a str,
+    value: &'a str,
+}
+
+struct Section<'a> {
+    kind: Kind,
+    line: usize,
+    entries: Vec<Entry<'a>>,
+    /// Non-blank lines of a `[Rules]` section.
+    rules: Vec<(usize, &'a str)>,
+}
+
+impl<'a> Section<'a> {
+    fn get(&self, key: &str) -> Option<&Entry<'a>> {
+        self.entries
+            .iter()
+            .find(|e| e.key.eq_ignore_ascii_case(key))
+    }
+
+    fn require(&self, key: &str) -> Result<&Entry<'a>, FisError> {
+        self.get(key).ok_or_else(|| {
+            FisError::parse(
+                self.line,
+                format!("section {} has no {key}= line", self.kind.label()),
+            )
+        })
+    }
+}
+
+fn parse_header(line: usize, t: &str) -> Result<Kind, FisError> {
+    let Some(inner) = t.strip_prefix('[').and_then(|r| r.strip_suffix(']')) else {
+        return Err(FisError::parse(
+            line,
+            format!("malformed section header '{t}'"),
+        ));
+    };
+    let inner = inner.trim();
+    let lower = inner.to_ascii_lowercase();
+    if lower == "system" {
+        return Ok(Kind::System);
+    }
+    if lower == "rules" {
+        return Ok(Kind::Rules);
+    }
+    for (prefix, is_input) in [("input", true), ("output", false)] {
+        if let Some(num) = lower.strip_prefix(prefix) {
+            let num = num.trim();
+            if let Ok(n) = num.parse::<usize>()
+                && (1..=MAX_COUNT).contains(&n)
+            {
+                return Ok(if is_input {
+                    Kind::Input(n)
+                } else {
+                    Kind::Output(n)
+                });
+            }
+        }
+    }
+    Err(FisError::parse(
+        line,
+        format!("unknown section [{inner}] (expected [System], [InputN], [OutputN] or [Rules])"),
+    ))
+}
+
+fn is_comment(t: &str) -> bool {
+    t.starts_with('%') || t.starts_with('#')
+}
+
+fn split_lines(text: &str) -> Vec<&str> {
+    if !text.contains('\n') && text.contains('\r') {
+        text.split('\r').collect()
+    } else {
+        text.split('\n')
+            .map(|l| l.strip_suffix('\r').unwrap_or(l))
+            .collect()
+    }
+}
+
+/// A string value: `'quoted'` (with `''` for a quote) or bare.
+fn string_value(e: &Entry<'_>) -> Result<String, FisError> {
+    let v = e.value;
+    if let Some(rest) = v.strip_prefix('\'') {
+        let Some(inner) = rest.strip_suffix('\'') else {
+            return Err(FisError::parse(
+                e.line,
+                format!("{}: unterminated quoted string {v}", e.key),
+            ));
+        };
+        Ok(inner.replace("''", "'"))
+    } else {
+        Ok(v.to_string())
+    }
+}
+
+fn number(line: usize, what: &str, s: &str) -> Result<f64, FisError> {
+    let s = s.trim();
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err(FisError::parse(
+            line,
+            format!("{what}: '{s}' is not a finite number"),
+        )),
+        Err(_) => Err(FisError::parse(
+            line,
+            format!("{what}: '{s}' is not a number"),
+        )),
+    }
+}
+
+fn count(e: &Entry<'_>) -> Result<usize, FisError> {
+    let v = e.value.trim();
+    let n = number(e.line, e.key, v)?;
+    if n < 0.0 || n.fract() != 0.0 || n > MAX_COUNT as f64 {
+        return Err(FisError::parse(
+            e.line,
+            format!("{}: '{v}' is not a whole number in 0..={MAX_COUNT}", e.key),
+        ));
+    }
+    Ok(n as usize)
+}
+
+/// Numbers inside `[ … ]`, separated by spaces and/or commas.
+fn number_list(line: usize, what: &str, s: &str) -> Result<Vec<f64>, FisError> {
+    let s = s.trim();
+    let Some(inner) = s.strip_prefix('[').and_then(|r| r.strip_suffix(']')) else {
+        return Err(FisError::parse(
+            line,
+            format!("{what}: expected a list like [1 2], found '{s}'"),
+        ));
+    };
+    inner
+        .split(|c: char| c.is_whitespace() || c == ',' || c == ';')
+        .filter(|t| !t.is_empty())
+        .map(|t| number(line, what, t))
+        .collect()
+}
+
+fn method<T>(
+    sys: &Section<'_>,
+    key: &'static str,
+    from: fn(&str) -> Option<T>,
+    all: &[&str],
+) -> Result<(T, usize), FisError> {
+    let e = sys.require(key)?;
+    let name = string_value(e)?;
+    from(name.trim())
+        .map(|m| (m, e.line))
+        .ok_or_else(|| FisError::UnknownMethod {
+            kind: key,
+            name: name.clone(),
+            expected: all.join(", "),
+            line: e.line,
+        })
+}
+
+fn names<T: Copy>(all: &[T], f: fn(T) -> &'static str) -> Vec<&'static str> {
+    all.iter().map(|&m| f(m)).collect()
+}
+
+/// Parses `'name':'type',[params]`.
+fn mf_entry(e: &Entry<'_>, num_inputs: usize) -> Result<Term, FisError> {
+    let v = e.value.trim();
+    let bad = |msg: &str| {
+        FisError::parse(
+            e.line,
+            format!("{}: {msg}, expected 'name':'type',[params]", e.key),
+        )
+    };
+    // The name: quoted (may contain ':' and ',') or bare up to ':'.
+    let (name, rest) = if let Some(r) = v.strip_prefix('\'') {
+        let mut end = None;
+        let b = r.as_bytes();
+        let mut i = 0;
+        while i < b.len() {
+            if b[i] == b'\'' {
+                if i + 1 < b.len() && b[i + 1] == b'\'' {
+                    i += 2;
+                    continue;
+                }
+                end = Some(i);
+                break;
+            }
+            i += 1;
+        }
+        let end = end.ok_or_else(|| bad("unterminated term name"))?;
+        (r[..end].replace("''", "'"), r[end + 1..].trim_start())
+    } else {
+        let i = v.find(':').ok_or_else(|| bad("missing ':'"))?;
+        (v[..i].trim().to_string(), &v[i..])
+    };
+    let rest = rest
+        .strip_prefix(':')
+        .ok_or_else(|| bad("missing ':' after the term name"))?
+        .trim_start();
+    let (ty, rest) = if let Some(r) = rest.strip_prefix('\'') {
+        let end = r.find('\'').ok_or_else(|| bad("unterminated type name"))?;
+        (&r[..end], r[end + 1..].trim_start())
+    } else {
+        let i = rest
+            .find(',')
+            .ok_or_else(|| bad("missing ',' before the parameters"))?;
+        (rest[..i].trim(), &rest[i..])
+    };
+    let rest = rest
+        .strip_prefix(',')
+        .ok_or_else(|| bad("missing ',' before the parameters"))?;
+    let params = number_list(e.line, &format!("{} parameters", e.key), rest)?;
+    let mf = MembershipFn::from_name(ty.trim(), &params, num_inputs).map_err(|err| match err {
+        MfError::Unknown(name) => FisError::UnknownMf { name, line: e.line },
+        MfError::Invalid(msg) => FisError::parse(e.line, format!("term '{name}': {msg}")),
+    })?;
+    Ok(Term { name, mf })
+}
+
+fn variable(
+    sec: &Section<'_>,
+    num_inputs: usize,
+    output_of: Option<FisType>,
+) -> Result<Variable, FisError> {
+    let label = sec.kind.label();
+    let name = string_value(sec.require("Name")?)?;
+    let re = sec.require("Range")?;
+    let r = number_list(re.line, "Range", re.value)?;
+    if r.len() != 2 {
+        return Err(FisError::parse(
+            re.line,
+            format!("Range must have 2 numbers [min max], found {}", r.len()),
+        ));
+    }
+    if r[0] > r[1] {
+        return Err(FisError::parse(
+            re.line,
+            format!("Range [{} {}] has min > max", r[0], r[1]),
+        ));
+    }
+    let ne = sec.require("NumMFs")?;
+    let n = count(ne)?;
+    let mut terms: Vec<Option<(usize, Term)>> = (0..n).map(|_| None).collect();
+    for e in &sec.entries {
+        let k = e.key;
+        if k.len() > 2
+            && k[..2].eq_ignore_ascii_case("mf")
+            && k[2..].bytes().all(|b| b.is_ascii_digit())
+        {
+            let idx: usize = k[2..].parse().unwrap_or(usize::MAX);
+            if idx == 0 || idx > n {
+                return Err(FisError::parse(
+                    e.line,
+                    format!("{k} in {label}, but NumMFs={n} (line {})", ne.line),
+                ));
+            }
+            if let Some((first, _)) = &terms[idx - 1] {
+                return Err(FisError::parse(
+                    e.line,
+                    format!("duplicate {k} in {label} (first at line {first})"),
+                ));
+            }
+            let t = mf_entry(e, num_inputs)?;
+            match output_of {
+                Some(FisType::Sugeno) if !t.mf.is_sugeno_output() => {
+                    return Err(FisError::parse(
+                        e.line,
+                        format!(
+                            "term '{}': a sugeno output term must be 'constant' or 'linear', not '{}'",
+                            t.name,
+                            t.mf.type_name()
+                        ),
+                    ));
+                }
+                Some(FisType::Mamdani) | None if t.mf.is_sugeno_output() => {
+                    return Err(FisError::parse(
+                        e.line,
+                        format!(
+                            "term '{}': '{}' is only allowed for sugeno outputs",
+                            t.name,
+                            t.mf.type_name()
+                        ),
+                    ));
+                }
+                _ => {}
+            }
+            terms[idx - 1] = Some((e.line, t));
+        }
+    }
+    let mut out = Vec::with_capacity(n);
+    for (i, t) in terms.into_iter().enumerate() {
+        match t {
+            Some((_, t)) => out.push(t),
+            None => {
+                return Err(FisError::parse(
+                    ne.line,
+                    format!("NumMFs={n} in {label}, but there is no MF{} line", i + 1),
+                ));
+            }
+        }
+    }
+    Ok(Variable {
+        name,
+        range: [r[0], r[1]],
+        terms: out,
+    })
+}
+
+fn rule_index(line: usize, s: &str) -> Result<i32, FisError> {
+    let v = number(line, "rule", s)?;
+    if v.fract() != 0.0 || v.abs() > MAX_COUNT as f64 {
+        return Err(FisError::parse(
+            line,
+            format!("rule: term index '{s}' is not a whole number"),
+        ));
+    }
+    Ok(v as i32)
+}
+
+fn rule(line: usize, t: &str, parts: &FisParts) -> Result<Rule, FisError> {
+    let n_in = parts.inputs.len();
+    let n_out = parts.outputs.len();
+    let want = || format!("expected {n_in} input and {n_out} output indices like '1 2, 1 (1) : 1'");
+    let (body, conn) = t.rsplit_once(':').ok_or_else(|| {
+        FisError::parse(line, format!("rule: missing ': connection'; {}", want()))
+    })?;
+    let conn = match conn.trim() {
+        "1" => Connection::And,
+        "2" => Connection::Or,
+        c => {
+            return Err(FisError::parse(
+                line,
+                format!("rule: connection '{c}' must be 1 (and) or 2 (or)"),
+            ));
+        }
+    };
+    let (idx, weight) = match body.find('(') {
+        Some(i) => {
+            let rest = &body[i + 1..];
+            let j = rest
+                .find(')')
+                .ok_or_else(|| FisError::parse(line, "rule: missing ')' after the weight"))?;
+            if !rest[j + 1..].trim().is_empty() {
+                return Err(FisError::parse(
+                    line,
+                    format!(
+                        "rule: unexpected '{}' after the weight",
+                        rest[j + 1..].trim()
+                    ),
+                ));
+            }
+            (&body[..i], number(line, "rule weight", &rest[..j])?)
+        }
+        None => return Err(FisError::parse(line, "rule: missing '(weight)'")),
+    };
+    if !(0.0..=1.0).contains(&weight) {
+        return Err(FisError::parse(
+            line,
+            format!("rule weight {weight} is not in [0, 1]"),
+        ));
+    }
+    let toks = |s: &str| -> Result<Vec<i32>, FisError> {
+        s.split(|c: char| c.is_whitespace() || c == ',')
+            .filter(|x| !x.is_empty())
+            .map(|x| rule_index(line, x))
+            .collect()
+    };
+    let (ants, cons) = match idx.split_once(',') {
+        Some((a, c)) => (toks(a)?, toks(c)?),
+        None => {
+            let all = toks(idx)?;
+            if all.len() != n_in + n_out {
+                return Err(FisError::parse(
+                    line,
+                    format!("rule has {} indices; {}", all.len(), want()),
+                ));
+            }
+            let (a, c) = all.split_at(n_in);
+            (a.to_vec(), c.to_vec())
+        }
+    };
+    if ants.len() != n_in || cons.len() != n_out {
+        return Err(FisError::parse(
+            line,
+            format!(
+                "rule has {} input and {} output indices; {}",
+                ants.len(),
+                cons.len(),
+                want()
+            ),
+        ));
+    }
+    for (what, refs, vars) in [
+        ("input", &ants, &parts.inputs),
+        ("output", &cons, &parts.outputs),
+    ] {
+        for (k, (&r, v)) in refs.iter().zip(vars.iter()).enumerate() {
+            let i = r.unsigned_abs() as usize;
+            if i > v.terms.len() {
+                return Err(FisError::parse(
+                    line,
+                    format!(
+                        "rule names term {r} of {what} {} ('{}'), which has {} term{}",
+                        k + 1,
+                        v.name,
+                        v.terms.len(),
+                        if v.terms.len() == 1 { "" } else { "s" }
+                    ),
+                ));
+            }
+            if what == "output" && r < 0 && parts.kind == FisType::Sugeno {
+                return Err(FisError::parse(
+                    line,
+                    "rule: a sugeno consequent cannot be negated",
+                ));
+            }
+        }
+    }
+    Ok(Rule {
+        antecedents: ants,
+        consequents: cons,
+        weight,
+        connection: conn,
+    })
+}
+
+/// Parses `.fis` text into a validated definition.
+pub(crate) fn parse(text: &str) -> Result<FisParts, FisError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    if let Some(pos) = text.find('\0') {
+        let line = text[..pos].matches('\n').count() + 1;
+        return Err(FisError::parse(
+            line,
+            "not a text file (contains a nul byte)",
+        ));
+    }
+    if text.trim().is_empty() {
+        return Err(FisError::parse(
+            1,
+            "empty file (expected a [System] section)",
+        ));
+    }
+    let mut sections: Vec<Section<'_>> = Vec::new();
+    for (i, raw) in split_lines(text).into_iter().enumerate() {
+        let line = i + 1;
+        let t = raw.trim();
+        if t.is_empty() || is_comment(t) {
+            continue;
+        }
+        if t.starts_with('[') {
+            let kind = parse_header(line, t)?;
+            if let Some(prev) = sections.iter().find(|s| s.kind == kind) {
+                return Err(FisError::parse(
+                    line,
+                    format!(
+                        "duplicate section {} (first at line {})",
+                        kind.label(),
+                        prev.line
+                    ),
+                ));
+            }
+            sections.push(Section {
+                kind,
+                line,
+                entries: Vec::new(),
+                rules: Vec::new(),
+            });
+            continue;
+        }
+        let Some(sec) = sections.last_mut() else {
+            return Err(FisError::parse(
+                line,
+                format!("expected the [System] section header, found '{t}'"),
+            ));
+        };
+        if sec.kind == Kind::Rules {
+            sec.rules.push((line, t));
+            continue;
+        }
+        let Some((k, v)) = t.split_once('=') else {
+            return Err(FisError::parse(
+                line,
+                format!("expected key=value, found '{t}'"),
+            ));
+        };
+        let key = k.trim();
+        if key.is_empty() {
+            return Err(FisError::parse(
+                line,
+                format!("missing key before '=' in '{t}'"),
+            ));
+        }
+        if let Some(prev) = sec.entries.iter().find(|e| e.key.eq_ignore_ascii_case(key)) {
+            return Err(FisError::parse(
+                line,
+                format!("duplicate key {key} (first at line {})", prev.line),
+            ));
+        }
+        sec.entries.push(Entry {
+            line,
+            key,
+            value: v.trim(),
+        });
+    }
+    let sys = sections
+        .iter()
+        .find(|s| s.kind == Kind::System)
+        .ok_or_else(|| FisError::parse(1, "missing section [System]"))?;
+    let name = string_value(sys.require("Name")?)?;
+    let (kind, _) = method(
+        sys,
+        "Type",
+        FisType::from_name,
+        &names(FisType::ALL, FisType::as_str),
+    )?;
+    let ni = sys.require("NumInputs")?;
+    let no = sys.require("NumOutputs")?;
+    let nr = sys.require("NumRules")?;
+    let (n_in, n_out, n_rules) = (count(ni)?, count(no)?, count(nr)?);
+    let (and_method, _) = method(
+        sys,
+        "AndMethod",
+        AndMethod::from_name,
+        &names(AndMethod::ALL, AndMethod::as_str),
+    )?;
+    let (or_method, _) = method(
+        sys,
+        "OrMethod",
+        OrMethod::from_name,
+        &names(OrMethod::ALL, OrMethod::as_str),
+    )?;
+    let (imp_method, _) = method(
+        sys,
+        "ImpMethod",
+        ImpMethod::from_name,
+        &names(ImpMethod::ALL, ImpMethod::as_str),
+    )?;
+    let (agg_method, _) = method(
+        sys,
+        "AggMethod",
+        AggMethod::from_name,
+        &names(AggMethod::ALL, AggMethod::as_str),
+    )?;
+    let (defuzz_method, dline) = method(
+        sys,
+        "DefuzzMethod",
+        DefuzzMethod::from_name,
+        &names(DefuzzMethod::ALL, DefuzzMethod::as_str),
+    )?;
+    if (kind == FisType::Mamdani) == defuzz_method.is_sugeno() {
+        return Err(FisError::parse(
+            dline,
+            format!(
+                "DefuzzMethod '{defuzz_method}' does not suit a {kind} system (expected {})",
+                if kind == FisType::Mamdani {
+                    "centroid, bisector, mom, som or lom"
+                } else {
+                    "wtaver or wtsum"
+                }
+            ),
+        ));
+    }
+    // Sections beyond the declared counts.
+    for s in &sections {
+        match s.kind {
+            Kind::Input(n) if n > n_in => {
+                return Err(FisError::parse(
+                    s.line,
+                    format!(
+                        "section {} but NumInputs={n_in} (line {})",
+                        s.kind.label(),
+                        ni.line
+                    ),
+                ));
+            }
+            Kind::Output(n) if n > n_out => {
+                return Err(FisError::parse(
+                    s.line,
+                    format!(
+                        "section {} but NumOutputs={n_out} (line {})",
+                        s.kind.label(),
+                        no.line
+                    ),
+                ));
+            }
+            _ => {}
+        }
+    }
+    let find = |k: Kind, decl: &Entry<'_>| {
+        sections.iter().find(|s| s.kind == k).ok_or_else(|| {
+            FisError::parse(
+                decl.line,
+                format!(
+                    "{}={} but section {} is missing",
+                    decl.key,
+                    decl.value,
+                    k.label()
+                ),
+            )
+        })
+    };
+    let mut inputs = Vec::with_capacity(n_in);
+    for n in 1..=n_in {
+        inputs.push(variable(find(Kind::Input(n), ni)?, n_in, None)?);
+    }
+    let mut outputs = Vec::with_capacity(n_out);
+    for n in 1..=n_out {
+        outputs.push(variable(find(Kind::Output(n), no)?, n_in, Some(kind))?);
+    }
+    let mut parts = FisParts {
+        name,
+        kind,
+        and_method,
+        or_method,
+        imp_method,
+        agg_method,
+        defuzz_method,
+        inputs,
+        outputs,
+        rules: Vec::with_capacity(n_rules),
+    };
+    match sections.iter().find(|s| s.kind == Kind::Rules) {
+        None if n_rules > 0 => {
+            return Err(FisError::parse(
+                nr.line,
+                format!("NumRules={n_rules} but section [Rules] is missing"),
+            ));
+        }
+        None => {}
+        Some(rs) => {
+            if rs.rules.len() > n_rules {
+                let (l, _) = rs.rules[n_rules];
+                return Err(FisError::parse(
+                    l,
+                    format!(
+                        "rule {} but NumRules={n_rules} (line {})",
+                        n_rules + 1,
+                        nr.line
+                    ),
+                ));
+            }
+            if rs.rules.len() < n_rules {
+                return Err(FisError::parse(
+                    rs.line,
+                    format!(
+                        "NumRules={n_rules} (line {}) but [Rules] has {} rules",
+                        nr.line,
+                        rs.rules.len()
+                    ),
+                ));
+            }
+            for &(l, t) in &rs.rules {
+                let r = rule(l, t, &parts)?;
+                parts.rules.push(r);
+            }
+        }
+    }
+    Ok(parts)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TIPPER: &str = "[System]\r\nName='tipper'\r\nType='mamdani'\r\nVersion=2.0\r\nNumInputs=2\r\n\
+NumOutputs=1\r\nNumRules=3\r\nAndMethod='min'\r\nOrMethod='max'\r\nImpMethod='min'\r\nAggMethod='max'\r\n\
+DefuzzMethod='centroid'\r\n\r\n[Input1]\r\nName='service'\r\nRange=[0 10]\r\nNumMFs=3\r\n\
+MF1='poor':'gaussmf',[1.5 0]\r\nMF2='good':'gaussmf',[1.5 5]\r\nMF3='excellent':'gaussmf',[1.5 10]\r\n\r\n\
+[Input2]\r\nName='food'\r\nRange=[0 10]\r\nNumMFs=2\r\nMF1='rancid':'trapmf',[0 0 1 3]\r\n\
+MF2='delicious':'trapmf',[7 9 10 10]\r\n\r\n[Output1]\r\nName='tip'\r\nRange=[0 30]\r\nNumMFs=3\r\n\
+MF1='cheap':'trimf',[0 5 10]\r\nMF2='average':'trimf',[10 15 20]\r\nMF3='generous':'trimf',[20 25 30]\r\n\r\n\
+[Rules]\r\n1 1, 1 (1) : 2\r\n2 0, 2 (1) : 1\r\n3 2, 3 (1) : 2\r\n";
+
+    #[test]
+    fn parses_crlf_tipper() {
+        let p = parse(TIPPER).unwrap();
+        assert_eq!(p.name, "tipper");
+        assert_eq!(p.inputs.len(), 2);
+        assert_eq!(p.inputs[1].terms[1].name, "delicious");
+        assert_eq!(p.rules[1].antecedents, vec![2, 0]);
+        assert_eq!(p.rules[0].connection, Connection::Or);
+    }
+
+    #[test]
+    fn version_is_optional_and_rules_may_omit_the_comma() {
+        let t = TIPPER
+            .replace("Version=2.0\r\n", "")
+            .replace("1 1, 1 (1) : 2", "1 1 1 (1) : 2");
+        let p = parse(&t).unwrap();
+        assert_eq!(p.rules[0].antecedents, vec![1, 1]);
+        assert_eq!(p.rules[0].consequents, vec![1]);
+    }
+
+    fn err_line(t: &str) -> (usize, String) {
+        let e = parse(t).unwrap_err();
+        (e.line().unwrap(), e.to_string())
+    }
+
+    #[test]
+    fn errors_name_the_line() {
+        let (l, m) = err_line(&TIPPER.replace("'gaussmf',[1.5 5]", "'foomf',[1.5 5]"));
+        assert_eq!(l, 19, "{m}");
+        assert!(m.contains("unknown membership function 'foomf'"), "{m}");
+        let (l, m) = err_line(&TIPPER.replace("NumMFs=2", "NumMFs=3"));
+        assert_eq!(l, 25, "{m}");
+        assert!(m.contains("no MF3"), "{m}");
+        let (l, m) = err_line(&TIPPER.replace("3 2, 3 (1) : 2", "3 4, 3 (1) : 2"));
+        assert_eq!(l, 40, "{m}");
+        assert!(m.contains("term 4 of input 2"), "{m}");
+        let (l, m) = err_line(&TIPPER.replace("Range=[0 30]", "Range=[30 0]"));
+        assert_eq!(l, 31, "{m}");
+        assert!(m.contains("min > max"), "{m}");
+        let (l, m) = err_line(&TIPPER.replace("[1.5 10]", "[1.5 ten]"));
+        assert_eq!(l, 20, "{m}");
+        assert!(m.contains("'ten' is not a number"), "{m}");
+        let (l, m) = err_line(&TIPPER.replace("AndMethod='min'", "AndMethod='einstein'"));
+        assert_eq!(l, 8, "{m}");
+        assert!(m.contains("unknown AndMethod 'einstein'"), "{m}");
+        let (l, m) = err_line(&TIPPER.replace("[0 5 10]", "[0 5]"));
+        assert_eq!(l, 33, "{m}");
+        assert!(m.contains("trimf takes 3 parameters, got 2"), "{m}");
+        let (l, m) = err_line(&TIPPER.replace("NumRules=3", "NumRules=4"));
+        assert_eq!(l, 37, "{m}");
+        assert!(m.contains("NumRules=4"), "{m}");
+        let (l, m) = err_line(&TIPPER.replace("NumInputs=2", "NumInputs=3"));
+        assert_eq!(l, 5, "{m}");
+        assert!(m.contains("[Input3] is missing"), "{m}");
+        let (l, m) = err_line("");
+        assert_eq!(l, 1, "{m}");
+        assert!(m.contains("empty"), "{m}");
+        let (l, m) = err_line("[System]\nName='x'\0\n");
+        assert_eq!(l, 2, "{m}");
+        assert!(m.contains("nul"), "{m}");
+    }
+}
