@@ -1,0 +1,166 @@
+//! `bang-bang`: MATLAB's `sldemo_absbrake` controller.
+
+use absbench_core::{BrakeCommand, Controller, Measurement, Signals, fault, units::BAR_TO_PA};
+
+use super::modulating;
+use crate::error::{ControlError, check_non_negative, check_positive, check_range};
+use crate::estimate::{Observer, ObserverParams};
+use crate::input::InputGuard;
+use crate::model::BenchModel;
+
+/// Parameters of [`BangBang`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BangBangParams {
+    /// The controller's model of the bench.
+    pub model: BenchModel,
+    /// Nominal sample time, s (fallback for an invalid `dt_s`). Default 0.01 s.
+    pub sample_time_s: f64,
+    /// The speed estimator (the paper's chain). Default [`ObserverParams::default`].
+    pub estimator: ObserverParams,
+    /// Slip target. Default 0.2 (as in `sldemo_absbrake`).
+    pub slip_ref: f64,
+    /// Magnitude of the pressure rate, Pa/s. Default 1000 bar/s = 1e8 Pa/s.
+    pub rate_pa_per_s: f64,
+    /// Below this estimated belt speed the driver's demand passes straight through, m/s.
+    /// Default 3 m/s.
+    pub cutout_speed_mps: f64,
+}
+
+impl Default for BangBangParams {
+    fn default() -> Self {
+        Self {
+            model: BenchModel::default(),
+            sample_time_s: 0.01,
+            estimator: ObserverParams::default(),
+            slip_ref: 0.2,
+            rate_pa_per_s: 1000.0 * BAR_TO_PA,
+            cutout_speed_mps: 3.0,
+        }
+    }
+}
+
+impl BangBangParams {
+    /// Checks every field.
+    ///
+    /// # Errors
+    ///
+    /// [`ControlError::InvalidParam`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        const C: &str = "bang-bang";
+        self.model.validate()?;
+        self.estimator.validate()?;
+        check_range(
+            C,
+            "sample_time_s",
+            self.sample_time_s,
+            1e-6,
+            1.0,
+            "must be in [1e-6, 1] s",
+        )?;
+        check_range(C, "slip_ref", self.slip_ref, 0.0, 1.0, "must be in [0, 1]")?;
+        check_positive(C, "rate_pa_per_s", self.rate_pa_per_s)?;
+        check_non_negative(C, "cutout_speed_mps", self.cutout_speed_mps)?;
+        Ok(())
+    }
+}
+
+/// MATLAB `sldemo_absbrake`: slip error e = s_ref − ŝ, pressure rate `dP/dt = rate·sign(e)`,
+/// integrated and clipped to [0, min(driver demand, max pressure)]; the integrator starts at 0 as
+/// in the demo. The slip comes from the paper's estimator chain (RLS → eq. 6 → eq. 1), not from a
+/// vehicle-speed sensor as in the demo. Below the cut-out speed the demand passes through.
+/// An invalid wheel speed holds the last command.
+///
+/// # Examples
+///
+/// ```
+/// use absbench_control::baseline::{BangBang, BangBangParams};
+/// use absbench_core::{Controller, Measurement, Signals};
+/// let mut c = BangBang::new(&BangBangParams::default())?;
+/// let meas = Measurement { wheel_omega_rad_s: 90.0, driver_demand_pa: 1.0e7, ..Measurement::default() };
+/// // Slip 0 < 0.2: the pressure ramps up at 1000 bar/s.
+/// assert_eq!(c.step(&meas, 0.01, &mut Signals::default()).pressure_pa, 1.0e6);
+/// # Ok::<(), absbench_control::ControlError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct BangBang {
+    params: BangBangParams,
+    guard: InputGuard,
+    observer: Observer,
+    command_pa: f64,
+    prev_error: Option<f64>,
+}
+
+impl BangBang {
+    /// Validates `params` and builds the controller.
+    ///
+    /// # Errors
+    ///
+    /// [`ControlError::InvalidParam`] for a bad parameter.
+    pub fn new(params: &BangBangParams) -> Result<Self, ControlError> {
+        params.validate()?;
+        Ok(Self {
+            params: *params,
+            guard: InputGuard::new(&params.model, params.sample_time_s),
+            observer: Observer::new(&params.model, &params.estimator),
+            command_pa: 0.0,
+            prev_error: None,
+        })
+    }
+}
+
+impl Controller for BangBang {
+    fn name(&self) -> &'static str {
+        "bang-bang"
+    }
+
+    fn reset(&mut self) {
+        self.guard.reset();
+        self.observer.reset();
+        self.command_pa = 0.0;
+        self.prev_error = None;
+    }
+
+    fn step(&mut self, meas: &Measurement, dt_s: f64, signals: &mut Signals) -> BrakeCommand {
+        let input = self.guard.check(meas, dt_s);
+        let mut fault_flags = input.fault;
+        let obs = self
+            .observer
+            .update(input.omega_rad_s, input.pressure_pa, input.dt_s);
+        if obs.reset {
+            fault_flags |= fault::ESTIMATE_RESET;
+        }
+        let ceiling = input.ceiling_pa;
+        let error = self.params.slip_ref - obs.slip;
+        let derror = self.prev_error.map_or(0.0, |p| error - p);
+        self.prev_error = Some(error);
+        let valid = input.omega_rad_s.is_some() && obs.initialised;
+        if !valid {
+            self.command_pa = self.command_pa.min(ceiling);
+        } else if obs.belt_speed_mps < self.params.cutout_speed_mps {
+            self.command_pa = ceiling;
+        } else {
+            let rate = if error > 0.0 {
+                self.params.rate_pa_per_s
+            } else if error < 0.0 {
+                -self.params.rate_pa_per_s
+            } else {
+                0.0
+            };
+            self.command_pa = (self.command_pa + rate * input.dt_s).clamp(0.0, ceiling);
+        }
+        *signals = Signals {
+            mu_est: obs.mu,
+            belt_speed_est_mps: obs.belt_speed_mps,
+            slip_est: obs.slip,
+            slip_ref: self.params.slip_ref,
+            slip_error: error,
+            slip_error_delta: derror,
+            abs_active: modulating(self.command_pa, ceiling),
+            fault: fault_flags,
+            ..Signals::default()
+        };
+        BrakeCommand {
+            pressure_pa: self.command_pa,
+        }
+    }
+}

@@ -1,0 +1,309 @@
+//! `bosch`: the classic ABS phase logic (wheel deceleration / acceleration thresholds and slip).
+
+use absbench_core::{BrakeCommand, Controller, Measurement, Signals, fault, units::BAR_TO_PA};
+
+use super::modulating;
+use crate::error::{ControlError, check_non_negative, check_positive, check_range};
+use crate::estimate::{Observer, ObserverParams};
+use crate::input::InputGuard;
+use crate::model::BenchModel;
+
+/// Parameters of [`Bosch`]. Thresholds are on the wheel's circumferential acceleration ω̇·re,
+/// computed from the measured ω. Defaults are a design choice for this bench (documented here and
+/// in the README), not Bosch's production numbers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoschParams {
+    /// The controller's model of the bench.
+    pub model: BenchModel,
+    /// Nominal sample time, s (fallback for an invalid `dt_s`). Default 0.01 s.
+    pub sample_time_s: f64,
+    /// The speed estimator used for the slip threshold (the paper's chain).
+    pub estimator: ObserverParams,
+    /// Deceleration threshold `a` (the −a switch), m/s², > 0. Default 15 m/s² (above the largest
+    /// belt deceleration µ*·g ≈ 11.5 m/s², so a wheel that merely follows the belt never trips it).
+    pub decel_threshold_mps2: f64,
+    /// Acceleration threshold `+a`, m/s². Default 5 m/s² (reached even on ice, where the wheel can
+    /// re-accelerate at up to ≈ 10 m/s²).
+    pub accel_threshold_mps2: f64,
+    /// High acceleration threshold `+A`, m/s² (> `+a`). Default 40 m/s².
+    pub high_accel_threshold_mps2: f64,
+    /// Slip threshold λ1 that starts a dump once −a has been passed. Default 0.15.
+    pub slip_threshold: f64,
+    /// Pressure build rate (phase +A), Pa/s. Default 1500 bar/s.
+    pub build_rate_pa_per_s: f64,
+    /// Pressure dump rate, Pa/s. Default 2000 bar/s.
+    pub dump_rate_pa_per_s: f64,
+    /// Stepped re-application: size of one pressure step, Pa. Default 4 bar.
+    pub step_pa: f64,
+    /// Stepped re-application: samples between steps (≥ 1; the pressure holds in between).
+    /// Default 3 (4 bar every 30 ms).
+    pub step_interval_samples: u32,
+    /// Below this estimated belt speed the driver's demand passes straight through, m/s.
+    /// Default 3 m/s.
+    pub cutout_speed_mps: f64,
+}
+
+impl Default for BoschParams {
+    fn default() -> Self {
+        Self {
+            model: BenchModel::default(),
+            sample_time_s: 0.01,
+            estimator: ObserverParams::default(),
+            decel_threshold_mps2: 15.0,
+            accel_threshold_mps2: 5.0,
+            high_accel_threshold_mps2: 40.0,
+            slip_threshold: 0.15,
+            build_rate_pa_per_s: 1500.0 * BAR_TO_PA,
+            dump_rate_pa_per_s: 2000.0 * BAR_TO_PA,
+            step_pa: 4.0 * BAR_TO_PA,
+            step_interval_samples: 3,
+            cutout_speed_mps: 3.0,
+        }
+    }
+}
+
+impl BoschParams {
+    /// Checks every field.
+    ///
+    /// # Errors
+    ///
+    /// [`ControlError::InvalidParam`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        const C: &str = "bosch";
+        self.model.validate()?;
+        self.estimator.validate()?;
+        check_range(
+            C,
+            "sample_time_s",
+            self.sample_time_s,
+            1e-6,
+            1.0,
+            "must be in [1e-6, 1] s",
+        )?;
+        check_positive(C, "decel_threshold_mps2", self.decel_threshold_mps2)?;
+        check_positive(C, "accel_threshold_mps2", self.accel_threshold_mps2)?;
+        check_range(
+            C,
+            "high_accel_threshold_mps2",
+            self.high_accel_threshold_mps2,
+            self.accel_threshold_mps2,
+            f64::MAX,
+            "must be finite and >= accel_threshold_mps2",
+        )?;
+        check_range(
+            C,
+            "slip_threshold",
+            self.slip_threshold,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
+        check_positive(C, "build_rate_pa_per_s", self.build_rate_pa_per_s)?;
+        check_positive(C, "dump_rate_pa_per_s", self.dump_rate_pa_per_s)?;
+        check_positive(C, "step_pa", self.step_pa)?;
+        if self.step_interval_samples == 0 {
+            return Err(ControlError::InvalidParam {
+                controller: C,
+                field: "step_interval_samples",
+                value: 0.0,
+                reason: "must be >= 1",
+            });
+        }
+        check_non_negative(C, "cutout_speed_mps", self.cutout_speed_mps)?;
+        Ok(())
+    }
+}
+
+/// The phases of the classic cycle (numbered as in the usual description of the Bosch ABS).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BoschPhase {
+    /// 1: the driver's demand passes (initial build).
+    #[default]
+    Build,
+    /// 2: −a passed; pressure held until the slip threshold is crossed (or the wheel recovers).
+    HoldDecel,
+    /// 3: dump while the wheel still decelerates beyond −a.
+    Dump,
+    /// 4: hold while the wheel re-accelerates.
+    HoldAccel,
+    /// 5: +A exceeded: build fast while the acceleration stays above +A.
+    BuildHigh,
+    /// 6: stepped re-application (small steps with holds) until −a is passed again.
+    Stepped,
+}
+
+impl BoschPhase {
+    /// The phase number 1–6.
+    #[must_use]
+    pub fn number(self) -> u8 {
+        match self {
+            Self::Build => 1,
+            Self::HoldDecel => 2,
+            Self::Dump => 3,
+            Self::HoldAccel => 4,
+            Self::BuildHigh => 5,
+            Self::Stepped => 6,
+        }
+    }
+}
+
+/// Classic phase-logic ABS (Bosch-style), on the wheel's circumferential acceleration
+/// `a_w = ω̇·re` (from the measured ω) and the estimated slip:
+///
+/// | phase | pressure | leaves when |
+/// |---|---|---|
+/// | 1 build | driver's demand | a_w < −a → 2 |
+/// | 2 hold | held | ŝ > λ1 → 3; a_w > −a → 6 |
+/// | 3 dump | −dump rate | a_w > −a → 4 |
+/// | 4 hold | held | a_w > +A → 5; a_w < +a → 6 |
+/// | 5 build | +build rate | a_w < +A → 4 |
+/// | 6 stepped | +step every n samples | a_w < −a → 3; reaches the demand → 1 |
+///
+/// Below the cut-out speed the demand passes through. An invalid wheel speed holds the command.
+/// The current phase is available from [`Bosch::phase`]; the signals carry µ̂, v̂, ŝ and the slip
+/// threshold λ1 as `slip_ref`.
+///
+/// # Examples
+///
+/// ```
+/// use absbench_control::baseline::{Bosch, BoschParams, BoschPhase};
+/// use absbench_core::{Controller, Measurement, Signals};
+/// let mut c = Bosch::new(&BoschParams::default())?;
+/// let meas = Measurement { wheel_omega_rad_s: 90.0, driver_demand_pa: 1.0e7, ..Measurement::default() };
+/// assert_eq!(c.step(&meas, 0.01, &mut Signals::default()).pressure_pa, 1.0e7);
+/// assert_eq!(c.phase(), BoschPhase::Build);
+/// # Ok::<(), absbench_control::ControlError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Bosch {
+    params: BoschParams,
+    guard: InputGuard,
+    observer: Observer,
+    phase: BoschPhase,
+    command_pa: Option<f64>,
+    samples_since_step: u32,
+}
+
+impl Bosch {
+    /// Validates `params` and builds the controller.
+    ///
+    /// # Errors
+    ///
+    /// [`ControlError::InvalidParam`] for a bad parameter.
+    pub fn new(params: &BoschParams) -> Result<Self, ControlError> {
+        params.validate()?;
+        Ok(Self {
+            params: *params,
+            guard: InputGuard::new(&params.model, params.sample_time_s),
+            observer: Observer::new(&params.model, &params.estimator),
+            phase: BoschPhase::Build,
+            command_pa: None,
+            samples_since_step: 0,
+        })
+    }
+
+    /// The current phase.
+    #[must_use]
+    pub fn phase(&self) -> BoschPhase {
+        self.phase
+    }
+
+    /// One transition of the phase machine and the command it gives.
+    fn advance(
+        &mut self,
+        accel_mps2: f64,
+        slip: f64,
+        held_pa: f64,
+        ceiling: f64,
+        dt_s: f64,
+    ) -> f64 {
+        let p = &self.params;
+        let below_minus_a = accel_mps2 < -p.decel_threshold_mps2;
+        use BoschPhase as B;
+        self.phase = match self.phase {
+            B::Build if below_minus_a => B::HoldDecel,
+            B::HoldDecel if slip > p.slip_threshold => B::Dump,
+            B::HoldDecel if !below_minus_a => B::Stepped,
+            B::Dump if !below_minus_a => B::HoldAccel,
+            B::HoldAccel if accel_mps2 > p.high_accel_threshold_mps2 => B::BuildHigh,
+            B::HoldAccel if accel_mps2 < p.accel_threshold_mps2 => B::Stepped,
+            B::BuildHigh if accel_mps2 < p.high_accel_threshold_mps2 => B::HoldAccel,
+            B::Stepped if below_minus_a => B::Dump,
+            B::Stepped if held_pa >= ceiling => B::Build,
+            other => other,
+        };
+        if self.phase != B::Stepped {
+            self.samples_since_step = 0;
+        }
+        match self.phase {
+            B::Build => ceiling,
+            B::HoldDecel | B::HoldAccel => held_pa,
+            B::Dump => held_pa - p.dump_rate_pa_per_s * dt_s,
+            B::BuildHigh => held_pa + p.build_rate_pa_per_s * dt_s,
+            B::Stepped => {
+                self.samples_since_step += 1;
+                if self.samples_since_step >= p.step_interval_samples {
+                    self.samples_since_step = 0;
+                    held_pa + p.step_pa
+                } else {
+                    held_pa
+                }
+            }
+        }
+        .clamp(0.0, ceiling)
+    }
+}
+
+impl Controller for Bosch {
+    fn name(&self) -> &'static str {
+        "bosch"
+    }
+
+    fn reset(&mut self) {
+        self.guard.reset();
+        self.observer.reset();
+        self.phase = BoschPhase::Build;
+        self.command_pa = None;
+        self.samples_since_step = 0;
+    }
+
+    fn step(&mut self, meas: &Measurement, dt_s: f64, signals: &mut Signals) -> BrakeCommand {
+        let input = self.guard.check(meas, dt_s);
+        let mut fault_flags = input.fault;
+        let obs = self
+            .observer
+            .update(input.omega_rad_s, input.pressure_pa, input.dt_s);
+        if obs.reset {
+            fault_flags |= fault::ESTIMATE_RESET;
+        }
+        let ceiling = input.ceiling_pa;
+        let held = self.command_pa.map_or(ceiling, |c| c.min(ceiling));
+        let accel_mps2 = obs.wheel_accel_rad_s2 * self.params.model.rolling_radius_m;
+        let command = if input.omega_rad_s.is_none() || !obs.initialised {
+            held
+        } else if obs.belt_speed_mps < self.params.cutout_speed_mps {
+            self.phase = BoschPhase::Build;
+            ceiling
+        } else if accel_mps2.is_finite() {
+            self.advance(accel_mps2, obs.slip, held, ceiling, input.dt_s)
+        } else {
+            // First valid sample after a gap: no acceleration yet.
+            held
+        };
+        if input.omega_rad_s.is_some() && obs.initialised {
+            self.command_pa = Some(command);
+        }
+        *signals = Signals {
+            mu_est: obs.mu,
+            belt_speed_est_mps: obs.belt_speed_mps,
+            slip_est: obs.slip,
+            slip_ref: self.params.slip_threshold,
+            abs_active: modulating(command, ceiling),
+            fault: fault_flags,
+            ..Signals::default()
+        };
+        BrakeCommand {
+            pressure_pa: command,
+        }
+    }
+}

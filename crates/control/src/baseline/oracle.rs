@@ -1,0 +1,230 @@
+//! `oracle`: knows the true surface and belt speed; the reference for the physical limit.
+
+use absbench_core::{
+    BrakeCommand, Controller, Measurement, Signals, conventions, units::BAR_TO_PA,
+};
+
+use super::modulating;
+use crate::error::{ControlError, check_non_negative, check_range};
+use crate::input::InputGuard;
+use crate::model::BenchModel;
+
+/// Fault flag (in [`Signals::fault`], a control-crate bit above the core's flags): the oracle got no
+/// [`Measurement::truth`] and passed the driver's demand through.
+pub const TRUTH_MISSING: u32 = 1 << 16;
+
+/// Parameters of [`Oracle`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OracleParams {
+    /// The controller's model of the bench (the feedforward uses it).
+    pub model: BenchModel,
+    /// Nominal sample time, s (fallback for an invalid `dt_s`). Default 0.01 s.
+    pub sample_time_s: f64,
+    /// Slip target = `peak_slip_fraction`·s*, clamped to `[min_slip_ref, max_slip_ref]`.
+    /// Default 1.0 (track s* itself).
+    pub peak_slip_fraction: f64,
+    /// Lower clamp of the slip target. Default 0.02.
+    pub min_slip_ref: f64,
+    /// Upper clamp of the slip target (monotone curves such as ice report s* at the end of the
+    /// curve). Default 0.3.
+    pub max_slip_ref: f64,
+    /// Proportional gain, Pa per unit slip error. Default 200 bar = 2e7 Pa.
+    pub kp_pa: f64,
+    /// Integral gain, Pa/s per unit slip error. Default 2000 bar/s = 2e8 Pa/s.
+    pub ki_pa_per_s: f64,
+    /// Add the feedforward µ*·Fz·re/KB (the pressure that balances the peak friction torque).
+    /// Default `true`.
+    pub feedforward: bool,
+    /// Below this true belt speed the driver's demand passes straight through, m/s. Default 3 m/s.
+    pub cutout_speed_mps: f64,
+}
+
+impl Default for OracleParams {
+    fn default() -> Self {
+        Self {
+            model: BenchModel::default(),
+            sample_time_s: 0.01,
+            peak_slip_fraction: 1.0,
+            min_slip_ref: 0.02,
+            max_slip_ref: 0.3,
+            kp_pa: 200.0 * BAR_TO_PA,
+            ki_pa_per_s: 2000.0 * BAR_TO_PA,
+            feedforward: true,
+            cutout_speed_mps: 3.0,
+        }
+    }
+}
+
+impl OracleParams {
+    /// Checks every field.
+    ///
+    /// # Errors
+    ///
+    /// [`ControlError::InvalidParam`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        const C: &str = "oracle";
+        self.model.validate()?;
+        check_range(
+            C,
+            "sample_time_s",
+            self.sample_time_s,
+            1e-6,
+            1.0,
+            "must be in [1e-6, 1] s",
+        )?;
+        check_range(
+            C,
+            "peak_slip_fraction",
+            self.peak_slip_fraction,
+            0.0,
+            2.0,
+            "must be in [0, 2]",
+        )?;
+        check_range(
+            C,
+            "min_slip_ref",
+            self.min_slip_ref,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
+        check_range(
+            C,
+            "max_slip_ref",
+            self.max_slip_ref,
+            self.min_slip_ref,
+            1.0,
+            "must be in [min_slip_ref, 1]",
+        )?;
+        check_non_negative(C, "kp_pa", self.kp_pa)?;
+        check_non_negative(C, "ki_pa_per_s", self.ki_pa_per_s)?;
+        check_non_negative(C, "cutout_speed_mps", self.cutout_speed_mps)?;
+        Ok(())
+    }
+}
+
+/// The reference controller: it sees [`Measurement::truth`] (true belt speed, true wheel speed,
+/// the current surface's s* and µ*) and tracks s* on the true slip with a PI plus the feedforward
+/// `µ*·Fz·re/KB`, clipped to [0, min(driver demand, max pressure)]; conditional-integration
+/// anti-windup. It marks what the bench allows physically, for comparing the other controllers.
+///
+/// Without truth (or with a non-finite one) it passes the driver's demand and sets
+/// [`TRUTH_MISSING`].
+///
+/// # Examples
+///
+/// ```
+/// use absbench_control::baseline::{Oracle, OracleParams, TRUTH_MISSING};
+/// use absbench_core::{Controller, Measurement, Signals};
+/// let mut c = Oracle::new(&OracleParams::default())?;
+/// assert!(c.wants_truth());
+/// let mut sig = Signals::default();
+/// let meas = Measurement { driver_demand_pa: 1.0e7, ..Measurement::default() };
+/// assert_eq!(c.step(&meas, 0.01, &mut sig).pressure_pa, 1.0e7);
+/// assert_ne!(sig.fault & TRUTH_MISSING, 0);
+/// # Ok::<(), absbench_control::ControlError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Oracle {
+    params: OracleParams,
+    guard: InputGuard,
+    integral_pa: f64,
+    prev_error: Option<f64>,
+}
+
+impl Oracle {
+    /// Validates `params` and builds the controller.
+    ///
+    /// # Errors
+    ///
+    /// [`ControlError::InvalidParam`] for a bad parameter.
+    pub fn new(params: &OracleParams) -> Result<Self, ControlError> {
+        params.validate()?;
+        Ok(Self {
+            params: *params,
+            guard: InputGuard::new(&params.model, params.sample_time_s),
+            integral_pa: 0.0,
+            prev_error: None,
+        })
+    }
+}
+
+impl Controller for Oracle {
+    fn name(&self) -> &'static str {
+        "oracle"
+    }
+
+    fn wants_truth(&self) -> bool {
+        true
+    }
+
+    fn reset(&mut self) {
+        self.guard.reset();
+        self.integral_pa = 0.0;
+        self.prev_error = None;
+    }
+
+    fn step(&mut self, meas: &Measurement, dt_s: f64, signals: &mut Signals) -> BrakeCommand {
+        let input = self.guard.check(meas, dt_s);
+        let ceiling = input.ceiling_pa;
+        let p = &self.params;
+        let truth = meas.truth.filter(|t| {
+            t.belt_speed_mps.is_finite()
+                && t.belt_speed_mps >= 0.0
+                && t.wheel_omega_rad_s.is_finite()
+                && t.peak_slip.is_finite()
+                && t.peak_mu.is_finite()
+        });
+        let Some(truth) = truth else {
+            *signals = Signals {
+                abs_active: 0.0,
+                fault: input.fault | TRUTH_MISSING,
+                ..Signals::default()
+            };
+            return BrakeCommand {
+                pressure_pa: ceiling,
+            };
+        };
+        let slip = conventions::slip(
+            truth.belt_speed_mps,
+            truth.wheel_omega_rad_s.max(0.0),
+            p.model.rolling_radius_m,
+        );
+        let slip_ref =
+            (p.peak_slip_fraction * truth.peak_slip).clamp(p.min_slip_ref, p.max_slip_ref);
+        let error = slip_ref - slip;
+        let derror = self.prev_error.map_or(0.0, |prev| error - prev);
+        self.prev_error = Some(error);
+        let command = if truth.belt_speed_mps < p.cutout_speed_mps {
+            ceiling
+        } else {
+            let feedforward = if p.feedforward {
+                p.model.balance_pressure_pa(truth.peak_mu.max(0.0))
+            } else {
+                0.0
+            };
+            let unsat = feedforward + p.kp_pa * error + self.integral_pa;
+            let saturated = (unsat >= ceiling && error > 0.0) || (unsat <= 0.0 && error < 0.0);
+            if !saturated {
+                self.integral_pa += p.ki_pa_per_s * error * input.dt_s;
+                // Keep the integrator within what the actuator can use.
+                let limit = p.model.max_pressure_pa;
+                self.integral_pa = self.integral_pa.clamp(-limit, limit);
+            }
+            (feedforward + p.kp_pa * error + self.integral_pa).clamp(0.0, ceiling)
+        };
+        *signals = Signals {
+            belt_speed_est_mps: truth.belt_speed_mps,
+            slip_est: slip,
+            slip_ref,
+            slip_error: error,
+            slip_error_delta: derror,
+            abs_active: modulating(command, ceiling),
+            fault: input.fault,
+            ..Signals::default()
+        };
+        BrakeCommand {
+            pressure_pa: command,
+        }
+    }
+}

@@ -1,0 +1,184 @@
+//! `pi`: PI slip control to a fixed reference, with anti-windup.
+
+use absbench_core::{BrakeCommand, Controller, Measurement, Signals, fault, units::BAR_TO_PA};
+
+use super::modulating;
+use crate::error::{ControlError, check_non_negative, check_range};
+use crate::estimate::{Observer, ObserverParams};
+use crate::input::InputGuard;
+use crate::model::BenchModel;
+
+/// Parameters of [`Pi`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PiParams {
+    /// The controller's model of the bench.
+    pub model: BenchModel,
+    /// Nominal sample time, s (fallback for an invalid `dt_s`). Default 0.01 s.
+    pub sample_time_s: f64,
+    /// The speed estimator (the paper's chain). Default [`ObserverParams::default`].
+    pub estimator: ObserverParams,
+    /// Fixed slip reference. Default 0.12.
+    pub slip_ref: f64,
+    /// Proportional gain, Pa per unit slip error. Default 300 bar = 3e7 Pa.
+    pub kp_pa: f64,
+    /// Integral gain, Pa/s per unit slip error. Default 5000 bar/s = 5e8 Pa/s.
+    pub ki_pa_per_s: f64,
+    /// Below this estimated belt speed the driver's demand passes straight through, m/s.
+    /// Default 3 m/s.
+    pub cutout_speed_mps: f64,
+}
+
+impl Default for PiParams {
+    fn default() -> Self {
+        Self {
+            model: BenchModel::default(),
+            sample_time_s: 0.01,
+            estimator: ObserverParams::default(),
+            slip_ref: 0.12,
+            kp_pa: 300.0 * BAR_TO_PA,
+            ki_pa_per_s: 5000.0 * BAR_TO_PA,
+            cutout_speed_mps: 3.0,
+        }
+    }
+}
+
+impl PiParams {
+    /// Checks every field.
+    ///
+    /// # Errors
+    ///
+    /// [`ControlError::InvalidParam`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        const C: &str = "pi";
+        self.model.validate()?;
+        self.estimator.validate()?;
+        check_range(
+            C,
+            "sample_time_s",
+            self.sample_time_s,
+            1e-6,
+            1.0,
+            "must be in [1e-6, 1] s",
+        )?;
+        check_range(C, "slip_ref", self.slip_ref, 0.0, 1.0, "must be in [0, 1]")?;
+        check_non_negative(C, "kp_pa", self.kp_pa)?;
+        check_non_negative(C, "ki_pa_per_s", self.ki_pa_per_s)?;
+        check_non_negative(C, "cutout_speed_mps", self.cutout_speed_mps)?;
+        Ok(())
+    }
+}
+
+/// PI slip control: `P = Kp·e + I`, `I += Ki·e·tm`, e = s_ref − ŝ, clipped to
+/// [0, min(driver demand, max pressure)].
+///
+/// Anti-windup by conditional integration: the integrator does not move when the output is
+/// saturated and the error would push it further into saturation. The integrator starts at the
+/// driver's demand (a bumpless start: the pressure does not wait for the integrator). The slip comes
+/// from the paper's estimator chain. Below the cut-out speed the demand passes through (and the
+/// integrator tracks it). An invalid wheel speed holds the last command.
+///
+/// # Examples
+///
+/// ```
+/// use absbench_control::baseline::{Pi, PiParams};
+/// use absbench_core::{Controller, Measurement, Signals};
+/// let mut c = Pi::new(&PiParams::default())?;
+/// let meas = Measurement { wheel_omega_rad_s: 90.0, driver_demand_pa: 3.0e6, ..Measurement::default() };
+/// // Slip 0 < 0.12 and a low demand: the demand passes.
+/// assert_eq!(c.step(&meas, 0.01, &mut Signals::default()).pressure_pa, 3.0e6);
+/// # Ok::<(), absbench_control::ControlError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Pi {
+    params: PiParams,
+    guard: InputGuard,
+    observer: Observer,
+    integral_pa: Option<f64>,
+    command_pa: Option<f64>,
+    prev_error: Option<f64>,
+}
+
+impl Pi {
+    /// Validates `params` and builds the controller.
+    ///
+    /// # Errors
+    ///
+    /// [`ControlError::InvalidParam`] for a bad parameter.
+    pub fn new(params: &PiParams) -> Result<Self, ControlError> {
+        params.validate()?;
+        Ok(Self {
+            params: *params,
+            guard: InputGuard::new(&params.model, params.sample_time_s),
+            observer: Observer::new(&params.model, &params.estimator),
+            integral_pa: None,
+            command_pa: None,
+            prev_error: None,
+        })
+    }
+}
+
+impl Controller for Pi {
+    fn name(&self) -> &'static str {
+        "pi"
+    }
+
+    fn reset(&mut self) {
+        self.guard.reset();
+        self.observer.reset();
+        self.integral_pa = None;
+        self.command_pa = None;
+        self.prev_error = None;
+    }
+
+    fn step(&mut self, meas: &Measurement, dt_s: f64, signals: &mut Signals) -> BrakeCommand {
+        let input = self.guard.check(meas, dt_s);
+        let mut fault_flags = input.fault;
+        let obs = self
+            .observer
+            .update(input.omega_rad_s, input.pressure_pa, input.dt_s);
+        if obs.reset {
+            fault_flags |= fault::ESTIMATE_RESET;
+        }
+        let ceiling = input.ceiling_pa;
+        let error = self.params.slip_ref - obs.slip;
+        let derror = self.prev_error.map_or(0.0, |p| error - p);
+        self.prev_error = Some(error);
+        let valid = input.omega_rad_s.is_some() && obs.initialised;
+        let command = if !valid {
+            self.command_pa.map_or(ceiling, |c| c.min(ceiling))
+        } else if obs.belt_speed_mps < self.params.cutout_speed_mps {
+            self.integral_pa = Some(ceiling);
+            ceiling
+        } else {
+            let integral = self.integral_pa.unwrap_or(ceiling);
+            let proportional = self.params.kp_pa * error;
+            let unsat = proportional + integral;
+            let saturated_high = unsat >= ceiling && error > 0.0;
+            let saturated_low = unsat <= 0.0 && error < 0.0;
+            let integral = if saturated_high || saturated_low {
+                integral
+            } else {
+                integral + self.params.ki_pa_per_s * error * input.dt_s
+            };
+            self.integral_pa = Some(integral);
+            (proportional + integral).clamp(0.0, ceiling)
+        };
+        if valid {
+            self.command_pa = Some(command);
+        }
+        *signals = Signals {
+            mu_est: obs.mu,
+            belt_speed_est_mps: obs.belt_speed_mps,
+            slip_est: obs.slip,
+            slip_ref: self.params.slip_ref,
+            slip_error: error,
+            slip_error_delta: derror,
+            abs_active: modulating(command, ceiling),
+            fault: fault_flags,
+            ..Signals::default()
+        };
+        BrakeCommand {
+            pressure_pa: command,
+        }
+    }
+}

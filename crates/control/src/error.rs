@@ -1,0 +1,99 @@
+//! The crate's error type.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong while configuring or building a controller.
+///
+/// Nothing in a controller's `step` returns an error: every check happens here, up front.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ControlError {
+    /// A parameter is out of its valid range (or not finite).
+    #[error("invalid {controller} parameter `{field}` = {value}: {reason}")]
+    InvalidParam {
+        /// The controller (or parameter group) the field belongs to, e.g. `paper-fuzzy`.
+        controller: &'static str,
+        /// The field name, as in the parameter struct.
+        field: &'static str,
+        /// The offending value.
+        value: f64,
+        /// What the value must satisfy.
+        reason: &'static str,
+    },
+    /// A `.fis` file could not be read or parsed.
+    #[error("cannot load fuzzy system {path}: {source}")]
+    FisLoad {
+        /// The file (or `<shipped NAME>` for an embedded file).
+        path: PathBuf,
+        /// The fuzzy crate's error, which names the line.
+        #[source]
+        source: absbench_fuzzy::FisError,
+    },
+    /// A `.fis` file parsed but does not fit the block it is meant for.
+    #[error("fuzzy system {path} does not fit the {block} block: {reason}")]
+    FisShape {
+        /// The file (or `<shipped NAME>` for an embedded file).
+        path: PathBuf,
+        /// The block, `road-type` or `pressure`.
+        block: &'static str,
+        /// What is wrong, e.g. the number of inputs.
+        reason: String,
+    },
+}
+
+/// Checks that `value` is finite and inside `[lo, hi]`.
+pub(crate) fn check_range(
+    controller: &'static str,
+    field: &'static str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    reason: &'static str,
+) -> Result<(), ControlError> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(ControlError::InvalidParam {
+            controller,
+            field,
+            value,
+            reason,
+        })
+    }
+}
+
+/// Checks that `value` is finite and strictly positive.
+pub(crate) fn check_positive(
+    controller: &'static str,
+    field: &'static str,
+    value: f64,
+) -> Result<(), ControlError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ControlError::InvalidParam {
+            controller,
+            field,
+            value,
+            reason: "must be finite and > 0",
+        })
+    }
+}
+
+/// Checks that `value` is finite and ≥ 0.
+pub(crate) fn check_non_negative(
+    controller: &'static str,
+    field: &'static str,
+    value: f64,
+) -> Result<(), ControlError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ControlError::InvalidParam {
+            controller,
+            field,
+            value,
+            reason: "must be finite and >= 0",
+        })
+    }
+}

@@ -1,0 +1,414 @@
+//! The paper's fuzzy ABS controller (Cabrera et al. 2005, Fig. 5).
+
+use std::path::{Path, PathBuf};
+
+use absbench_core::{BrakeCommand, Controller, Measurement, Signals, fault, units::BAR_TO_PA};
+use absbench_fuzzy::Fis;
+
+use crate::error::{ControlError, check_non_negative, check_positive, check_range};
+use crate::estimate::{Observer, ObserverParams, RlsVariant};
+use crate::fuzzy_block::FuzzyBlock;
+use crate::input::InputGuard;
+use crate::model::BenchModel;
+use crate::shipped;
+
+/// The second input of the road-type block.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RoadInput {
+    /// Slip ŝ (paper Fig. 8(a)); the paper's choice for the controller (Fig. 5).
+    #[default]
+    Slip,
+    /// Slope of the µ–s curve, dµ/ds ≈ (µ̂(t) − µ̂(t−1)) / (ŝ(t) − ŝ(t−1)) (paper Fig. 8(b)).
+    Slope,
+}
+
+impl RoadInput {
+    /// The name used in files and on the command line: `slip` or `slope`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Slip => "slip",
+            Self::Slope => "slope",
+        }
+    }
+
+    /// Parses [`RoadInput::name`].
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "slip" => Some(Self::Slip),
+            "slope" => Some(Self::Slope),
+            _ => None,
+        }
+    }
+}
+
+/// Parameters of [`PaperFuzzy`]. `Default` is the paper's controller with MODEL.md's numbers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PaperFuzzyParams {
+    /// The controller's model of the bench (Table V).
+    pub model: BenchModel,
+    /// Sample time tm, s; used when the runner's `dt_s` is invalid. Default 0.01 s (paper).
+    pub sample_time_s: f64,
+    /// RLS covariance update (eq. 5). Default [`RlsVariant::Paper`].
+    pub rls: RlsVariant,
+    /// RLS forgetting factor λ ∈ (0, 1]. Default 0.9 (paper).
+    pub forgetting: f64,
+    /// RLS initial covariance P(0). Default 10 (paper).
+    pub initial_covariance: f64,
+    /// Covariance boost c of the paper's eq. 5. Default 1000 (paper).
+    pub covariance_boost: f64,
+    /// Estimator freeze threshold on ŝ (see [`ObserverParams::freeze_slip`]). Default 0.9.
+    pub freeze_slip: f64,
+    /// Clamp of µ̂, `[0, mu_max]`. Default 1.5.
+    pub mu_max: f64,
+    /// Raise v̂ to ω·re when below it (see [`ObserverParams::wheel_speed_floor`]). Default `true`.
+    pub wheel_speed_floor: bool,
+    /// Second input of the road-type block. Default [`RoadInput::Slip`].
+    pub road_input: RoadInput,
+    /// s_ref = `slip_ref_gain`·road type. Default 0.3 (paper).
+    pub slip_ref_gain: f64,
+    /// Below this estimated belt speed the driver's demand passes straight through, m/s.
+    /// Default 3 m/s.
+    pub cutout_speed_mps: f64,
+    /// ABS engages (and stays engaged down to the cut-out speed) when ŝ exceeds this. Default 0.08.
+    pub engage_slip: f64,
+    /// … or when the wheel's circumferential deceleration `−ω̇·re` exceeds this, m/s². Default
+    /// 15 m/s² (≈ 1.5 g, more than any belt deceleration µ*·g the bench can give, so only a wheel
+    /// running into lock decelerates this hard).
+    pub engage_decel_mps2: f64,
+    /// Slope variant only: the slope is recomputed only when |ŝ(t) − ŝ(t−1)| is at least this
+    /// (otherwise the last slope is held), and it is clamped to the block's input range.
+    /// Default 1e-3.
+    pub slope_min_slip_delta: f64,
+    /// A user `.fis` for the road-type block; `None` = the shipped file for `road_input`
+    /// ([`shipped::ROAD_TYPE_FIS`] or [`shipped::ROAD_TYPE_SLOPE_FIS`]). Inputs in this order:
+    /// µ̂, then ŝ (or the slope); one output, the road type.
+    pub road_fis: Option<PathBuf>,
+    /// A user `.fis` for the pressure block; `None` = [`shipped::PRESSURE_FIS`]. Inputs e, de; one
+    /// output, the pressure command in bar.
+    pub pressure_fis: Option<PathBuf>,
+}
+
+impl Default for PaperFuzzyParams {
+    fn default() -> Self {
+        let obs = ObserverParams::default();
+        Self {
+            model: BenchModel::default(),
+            sample_time_s: 0.01,
+            rls: obs.rls,
+            forgetting: obs.forgetting,
+            initial_covariance: obs.initial_covariance,
+            covariance_boost: obs.covariance_boost,
+            freeze_slip: obs.freeze_slip,
+            mu_max: obs.mu_max,
+            wheel_speed_floor: obs.wheel_speed_floor,
+            road_input: RoadInput::Slip,
+            slip_ref_gain: 0.3,
+            cutout_speed_mps: 3.0,
+            engage_slip: 0.08,
+            engage_decel_mps2: 15.0,
+            slope_min_slip_delta: 1e-3,
+            road_fis: None,
+            pressure_fis: None,
+        }
+    }
+}
+
+impl PaperFuzzyParams {
+    /// The estimator settings contained in these parameters.
+    #[must_use]
+    pub fn observer_params(&self) -> ObserverParams {
+        ObserverParams {
+            rls: self.rls,
+            forgetting: self.forgetting,
+            initial_covariance: self.initial_covariance,
+            covariance_boost: self.covariance_boost,
+            freeze_slip: self.freeze_slip,
+            mu_max: self.mu_max,
+            wheel_speed_floor: self.wheel_speed_floor,
+        }
+    }
+
+    /// Checks every numeric field (not the `.fis` files: [`PaperFuzzy::new`] loads those).
+    ///
+    /// # Errors
+    ///
+    /// [`ControlError::InvalidParam`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        const C: &str = "paper-fuzzy";
+        self.model.validate()?;
+        self.observer_params().validate()?;
+        check_range(
+            C,
+            "sample_time_s",
+            self.sample_time_s,
+            1e-6,
+            1.0,
+            "must be in [1e-6, 1] s",
+        )?;
+        check_range(
+            C,
+            "slip_ref_gain",
+            self.slip_ref_gain,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
+        check_non_negative(C, "cutout_speed_mps", self.cutout_speed_mps)?;
+        check_range(
+            C,
+            "engage_slip",
+            self.engage_slip,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
+        check_positive(C, "engage_decel_mps2", self.engage_decel_mps2)?;
+        check_positive(C, "slope_min_slip_delta", self.slope_min_slip_delta)?;
+        Ok(())
+    }
+}
+
+/// The paper's fuzzy ABS controller (Fig. 5), per sample in this order (MODEL.md §3):
+///
+/// 1. RLS friction estimate µ̂ (eq. 4–5), frozen while the wheel is (nearly) locked;
+/// 2. belt-speed estimate v̂ (eq. 6), initialised at ω·re of the first sample;
+/// 3. slip ŝ (eq. 1);
+/// 4. road-type fuzzy block (Fig. 7–8) on (µ̂, ŝ) or (µ̂, dµ/ds);
+/// 5. slip reference s_ref = 0.3·road type;
+/// 6. pressure fuzzy block on e = s_ref − ŝ and de = e(t) − e(t−tm) (eq. 7), an absolute pressure
+///    command in bar, clipped to [0, min(driver demand, max pressure)].
+///
+/// **Engagement.** Until ABS engages the driver's demand passes straight through. It engages when
+/// ŝ > [`PaperFuzzyParams::engage_slip`] or the wheel decelerates harder than
+/// [`PaperFuzzyParams::engage_decel_mps2`] (both mean the demand exceeds what the wheel can take),
+/// and stays engaged until v̂ falls below [`PaperFuzzyParams::cutout_speed_mps`], where the demand
+/// is handed back, as production ABS does.
+///
+/// **Faults.** An invalid wheel speed (see [`crate::input`]) holds the last valid command (or the
+/// demand if there is none); an invalid pressure only skips the RLS update; an invalid demand
+/// keeps the last valid one as ceiling (0 if none). The fault flags go into [`Signals::fault`].
+///
+/// # Examples
+///
+/// ```
+/// use absbench_control::{PaperFuzzy, PaperFuzzyParams};
+/// use absbench_core::{Controller, Measurement, Signals};
+/// let mut c = PaperFuzzy::new(&PaperFuzzyParams::default())?;
+/// let mut sig = Signals::default();
+/// let meas = Measurement { wheel_omega_rad_s: 27.2 / 0.28, driver_demand_pa: 1.0e7,
+///                          ..Measurement::default() };
+/// let cmd = c.step(&meas, 0.01, &mut sig);
+/// assert_eq!(cmd.pressure_pa, 1.0e7); // not engaged yet: the demand passes
+/// assert_eq!(sig.abs_active, 0.0);
+/// # Ok::<(), absbench_control::ControlError>(())
+/// ```
+#[derive(Debug)]
+pub struct PaperFuzzy {
+    params: PaperFuzzyParams,
+    guard: InputGuard,
+    observer: Observer,
+    road: FuzzyBlock,
+    pressure: FuzzyBlock,
+    state: State,
+}
+
+/// The mutable part of the controller, reset by [`Controller::reset`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct State {
+    prev_error: Option<f64>,
+    engaged: bool,
+    last_command_pa: Option<f64>,
+    prev_mu: f64,
+    prev_slip: f64,
+    slope: f64,
+    have_prev: bool,
+}
+
+impl PaperFuzzy {
+    /// Validates `params` and loads both fuzzy blocks (the user's files or the shipped ones).
+    ///
+    /// # Errors
+    ///
+    /// [`ControlError::InvalidParam`] for a bad parameter, [`ControlError::FisLoad`] for a file
+    /// that cannot be read or parsed (the message names the file and the line),
+    /// [`ControlError::FisShape`] for a file without exactly two inputs and one output.
+    pub fn new(params: &PaperFuzzyParams) -> Result<Self, ControlError> {
+        params.validate()?;
+        let (road_text, road_name) = match params.road_input {
+            RoadInput::Slip => (shipped::ROAD_TYPE_FIS, shipped::ROAD_TYPE_FIS_NAME),
+            RoadInput::Slope => (
+                shipped::ROAD_TYPE_SLOPE_FIS,
+                shipped::ROAD_TYPE_SLOPE_FIS_NAME,
+            ),
+        };
+        let road = FuzzyBlock::load(
+            params.road_fis.as_deref(),
+            road_text,
+            road_name,
+            "road-type",
+        )?;
+        let pressure = FuzzyBlock::load(
+            params.pressure_fis.as_deref(),
+            shipped::PRESSURE_FIS,
+            shipped::PRESSURE_FIS_NAME,
+            "pressure",
+        )?;
+        Ok(Self::assemble(params, road, pressure))
+    }
+
+    /// Builds the controller from fuzzy systems already in memory (the `road_fis` and
+    /// `pressure_fis` fields of `params` are ignored).
+    ///
+    /// # Errors
+    ///
+    /// As [`PaperFuzzy::new`], without the file errors.
+    pub fn from_fis(
+        params: &PaperFuzzyParams,
+        road_fis: Fis,
+        pressure_fis: Fis,
+    ) -> Result<Self, ControlError> {
+        params.validate()?;
+        let road = FuzzyBlock::new(road_fis, Path::new("<road-type fis>"), "road-type")?;
+        let pressure = FuzzyBlock::new(pressure_fis, Path::new("<pressure fis>"), "pressure")?;
+        Ok(Self::assemble(params, road, pressure))
+    }
+
+    fn assemble(params: &PaperFuzzyParams, road: FuzzyBlock, pressure: FuzzyBlock) -> Self {
+        Self {
+            guard: InputGuard::new(&params.model, params.sample_time_s),
+            observer: Observer::new(&params.model, &params.observer_params()),
+            params: params.clone(),
+            road,
+            pressure,
+            state: State::default(),
+        }
+    }
+
+    /// The parameters in use.
+    #[must_use]
+    pub fn params(&self) -> &PaperFuzzyParams {
+        &self.params
+    }
+
+    /// The estimator chain (for inspection).
+    #[must_use]
+    pub fn observer(&self) -> &Observer {
+        &self.observer
+    }
+
+    /// Evaluates the road-type block alone at (µ̂, x), x = ŝ or the slope. No allocation.
+    pub fn road_type(&mut self, mu: f64, x: f64) -> f64 {
+        self.road.eval(mu, x)
+    }
+
+    /// Evaluates the pressure block alone at (e, de); the raw output in bar. No allocation.
+    pub fn pressure_block_bar(&mut self, error: f64, derror: f64) -> f64 {
+        self.pressure.eval(error, derror)
+    }
+
+    /// The slope variant's dµ/ds, held when the slip barely moved, clamped to the block's range.
+    fn slope(&mut self, mu: f64, slip: f64) -> f64 {
+        let s = &mut self.state;
+        if s.have_prev {
+            let ds = slip - s.prev_slip;
+            if ds.abs() >= self.params.slope_min_slip_delta {
+                let [lo, hi] = self.road.second_range();
+                let slope = (mu - s.prev_mu) / ds;
+                if slope.is_finite() {
+                    s.slope = slope.clamp(lo.min(hi), hi.max(lo));
+                }
+            }
+        } else {
+            // No history: assume the linear zone A (the wheel rolls freely before braking).
+            s.slope = self.road.second_range()[1];
+        }
+        s.prev_mu = mu;
+        s.prev_slip = slip;
+        s.have_prev = true;
+        s.slope
+    }
+}
+
+impl Controller for PaperFuzzy {
+    fn name(&self) -> &'static str {
+        "paper-fuzzy"
+    }
+
+    fn reset(&mut self) {
+        self.guard.reset();
+        self.observer.reset();
+        self.state = State::default();
+    }
+
+    fn step(&mut self, meas: &Measurement, dt_s: f64, signals: &mut Signals) -> BrakeCommand {
+        let input = self.guard.check(meas, dt_s);
+        let mut fault_flags = input.fault;
+        let obs = self
+            .observer
+            .update(input.omega_rad_s, input.pressure_pa, input.dt_s);
+        if obs.reset {
+            fault_flags |= fault::ESTIMATE_RESET;
+        }
+        let ceiling = input.ceiling_pa;
+
+        // 4–6: road type, reference, errors, pressure block.
+        let x = match self.params.road_input {
+            RoadInput::Slip => obs.slip,
+            RoadInput::Slope => self.slope(obs.mu, obs.slip),
+        };
+        let road = self.road.eval(obs.mu, x);
+        let slip_ref = self.params.slip_ref_gain * road;
+        let error = slip_ref - obs.slip;
+        let derror = self.state.prev_error.map_or(0.0, |prev| error - prev);
+        self.state.prev_error = Some(error);
+        let block_pa = self.pressure.eval(error, derror) * BAR_TO_PA;
+
+        // Engagement and cut-out.
+        let decel_mps2 = -obs.wheel_accel_rad_s2 * self.params.model.rolling_radius_m;
+        let fast_enough = obs.belt_speed_mps >= self.params.cutout_speed_mps;
+        if obs.initialised
+            && !self.state.engaged
+            && fast_enough
+            && (obs.slip > self.params.engage_slip || decel_mps2 > self.params.engage_decel_mps2)
+        {
+            self.state.engaged = true;
+        }
+        let active = self.state.engaged && fast_enough;
+
+        let command_pa = if input.omega_rad_s.is_none() || !obs.initialised {
+            self.state
+                .last_command_pa
+                .map_or(ceiling, |c| c.min(ceiling))
+        } else if !active {
+            ceiling
+        } else if block_pa.is_finite() {
+            block_pa.clamp(0.0, ceiling)
+        } else {
+            fault_flags |= fault::ESTIMATE_RESET;
+            self.state
+                .last_command_pa
+                .map_or(ceiling, |c| c.min(ceiling))
+        };
+        if input.omega_rad_s.is_some() && obs.initialised {
+            self.state.last_command_pa = Some(command_pa);
+        }
+
+        *signals = Signals {
+            mu_est: obs.mu,
+            belt_speed_est_mps: obs.belt_speed_mps,
+            slip_est: obs.slip,
+            road_type: road,
+            slip_ref,
+            slip_error: error,
+            slip_error_delta: derror,
+            pressure_block_pa: block_pa,
+            abs_active: if active { 1.0 } else { 0.0 },
+            fault: fault_flags,
+        };
+        BrakeCommand {
+            pressure_pa: command_pa,
+        }
+    }
+}

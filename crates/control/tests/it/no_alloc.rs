@@ -1,0 +1,95 @@
+//! No allocation per step: a counting global allocator (counted per thread, because the other
+//! tests of this binary run in parallel), a warm-up, then zero allocations over 10k steps.
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use absbench_control::{ControllerConfig, ControllerKind, PaperFuzzyParams, RoadInput, build};
+use absbench_core::{Measurement, Signals, Truth, units::BAR_TO_PA};
+
+struct Counting;
+
+thread_local! {
+    static ALLOCS: Cell<u64> = const { Cell::new(0) };
+}
+
+// SAFETY: forwards to the system allocator; the counter is a const-initialised thread-local
+// `Cell`, which does not allocate.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocs() -> u64 {
+    ALLOCS.with(Cell::get)
+}
+
+fn meas(k: usize) -> Measurement {
+    let t = k as f64 * 0.01;
+    let v = (27.2 - 5.0 * t).max(0.0);
+    let slip = 0.15 + 0.12 * (t * 50.0).sin();
+    let bad = k % 97 == 0; // sprinkle faults in too
+    Measurement {
+        t_s: t,
+        wheel_omega_rad_s: if bad {
+            f64::NAN
+        } else {
+            v * (1.0 - slip) / 0.28
+        },
+        brake_pressure_pa: (40.0 + 30.0 * (t * 20.0).cos()) * BAR_TO_PA,
+        driver_demand_pa: 100.0 * BAR_TO_PA,
+        belt_speed_mps: v,
+        truth: Some(Truth {
+            belt_speed_mps: v,
+            wheel_omega_rad_s: v * (1.0 - slip) / 0.28,
+            peak_slip: 0.13,
+            peak_mu: 0.8,
+            caliper_pressure_pa: 0.0,
+        }),
+    }
+}
+
+#[test]
+fn no_controller_allocates_per_step() {
+    let mut configs: Vec<ControllerConfig> = ControllerKind::ALL
+        .into_iter()
+        .map(ControllerConfig::default_for)
+        .collect();
+    configs.push(ControllerConfig::PaperFuzzy(PaperFuzzyParams {
+        road_input: RoadInput::Slope,
+        ..PaperFuzzyParams::default()
+    }));
+    for cfg in configs {
+        let mut c = build(&cfg).unwrap();
+        let mut sig = Signals::default();
+        let measurements: Vec<Measurement> = (0..10_000).map(meas).collect();
+        for m in &measurements[..100] {
+            c.step(m, 0.01, &mut sig);
+        }
+        let before = allocs();
+        let mut sum = 0.0;
+        for m in &measurements {
+            sum += c.step(m, 0.01, &mut sig).pressure_pa;
+        }
+        c.reset();
+        let after = allocs();
+        assert!(sum.is_finite());
+        assert_eq!(after - before, 0, "{:?} allocated", cfg.kind());
+    }
+}
