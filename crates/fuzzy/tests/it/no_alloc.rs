@@ -1,0 +1,83 @@
+//! `Fis::eval_into` allocates nothing: a counting global allocator (counting per thread, since
+//! the other tests of this binary run in parallel) sees zero allocations over many evaluations.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::path::Path;
+
+use absbench_fuzzy::Fis;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCS: Cell<u64> = const { Cell::new(0) };
+}
+
+#[allow(unsafe_code)]
+// SAFETY: forwards to the system allocator unchanged; only counts calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocs() -> u64 {
+    ALLOCS.with(Cell::get)
+}
+
+#[test]
+fn eval_into_does_not_allocate() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/fis/conformance");
+    for stem in [
+        "bench_35rules",
+        "allmf_centroid",
+        "prod_probor_sum_bisector",
+        "probor_agg_mom",
+        "max_agg_som",
+        "prod_imp_lom",
+        "sugeno_wtaver",
+        "sugeno_wtsum",
+        "no_rule_fired",
+    ] {
+        let fis = Fis::from_path(&dir.join(format!("{stem}.fis"))).unwrap();
+        let mut scratch = fis.scratch();
+        let n_in = fis.inputs().len();
+        let mut x = vec![0.0; n_in];
+        let mut y = vec![0.0; fis.outputs().len()];
+        // Warm-up (nothing lazy should exist, but be fair).
+        fis.eval_into(&x, &mut scratch, &mut y);
+        let before = allocs();
+        for k in 0..10_000u32 {
+            for (i, v) in fis.inputs().iter().enumerate() {
+                let t = f64::from((k * 7919 + i as u32 * 104_729) % 1000) / 999.0;
+                x[i] = v.range[0] + t * 1.4 * (v.range[1] - v.range[0])
+                    - 0.2 * (v.range[1] - v.range[0]);
+            }
+            if k % 1000 == 0 {
+                x[0] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][(k / 1000 % 3) as usize];
+            }
+            fis.eval_into(&x, &mut scratch, &mut y);
+            std::hint::black_box(&y);
+        }
+        assert_eq!(allocs() - before, 0, "{stem}: eval_into allocated");
+    }
+    // The counter works (so the test can fail).
+    let before = allocs();
+    let v = std::hint::black_box(vec![1u8; 16]);
+    drop(v);
+    assert!(allocs() > before);
+}
