@@ -282,10 +282,10 @@ proptest! {
         let mut text = fixture(STEMS[idx]).to_fis_string().into_bytes();
         let p = pos % text.len();
         text[p] = byte;
-        if let Ok(s) = std::str::from_utf8(&text) {
-            if let Ok(f) = Fis::parse(s) {
-                let _ = f.eval(&vec![0.5; f.inputs().len()]);
-            }
+        if let Ok(s) = std::str::from_utf8(&text)
+            && let Ok(f) = Fis::parse(s)
+        {
+            let _ = f.eval(&vec![0.5; f.inputs().len()]);
         }
     }
 }
