@@ -150,7 +150,9 @@ impl Default for MetricsConfig {
             settle_s: 0.3,
             cycle_hysteresis_pa: 2.0e5,
             drum_radius_m,
-            belt_inertia_kg_m2: 3200.0 / absbench_core::units::G_MPS2 * drum_radius_m * drum_radius_m,
+            belt_inertia_kg_m2: 3200.0 / absbench_core::units::G_MPS2
+                * drum_radius_m
+                * drum_radius_m,
             segments: vec!["surface".to_owned()],
         }
     }
@@ -322,7 +324,12 @@ fn count_cycles(p: impl Iterator<Item = f64>, hysteresis: f64) -> usize {
 
 /// Computes every metric of one run.
 #[must_use]
-pub fn summarize(trace: &Trace, config: &MetricsConfig, scenario: &str, controller: &str) -> Summary {
+pub fn summarize(
+    trace: &Trace,
+    config: &MetricsConfig,
+    scenario: &str,
+    controller: &str,
+) -> Summary {
     let t = trace.get(Channel::Time);
     let v = trace.get(Channel::BeltSpeed);
     let dist = trace.get(Channel::BeltDistance);
@@ -407,9 +414,9 @@ pub fn summarize(trace: &Trace, config: &MetricsConfig, scenario: &str, controll
         .reduce(f64::max);
 
     let road_ok = |k: usize| -> Option<bool> {
-        road[k].is_finite().then(|| {
-            RoadClass::of_road_type(road[k]) == RoadClass::of_peak_mu(mu_peak[k])
-        })
+        road[k]
+            .is_finite()
+            .then(|| RoadClass::of_road_type(road[k]) == RoadClass::of_peak_mu(mu_peak[k]))
     };
     let accuracy = |idx: &mut dyn Iterator<Item = usize>| -> Option<f64> {
         let (ok, total) = idx
@@ -569,7 +576,11 @@ mod tests {
         assert!((s.adhesion_utilization.unwrap() - 0.5).abs() < 1e-3);
         // Locked from 20 m/s down to 3 m/s: (20 − 3) / (0.5 g) seconds.
         let expected = 17.0 / (0.5 * g);
-        assert!((s.wheel_lock_time_s - expected).abs() < 0.01, "{}", s.wheel_lock_time_s);
+        assert!(
+            (s.wheel_lock_time_s - expected).abs() < 0.01,
+            "{}",
+            s.wheel_lock_time_s
+        );
         assert!(s.wheel_locked_above_cutout);
     }
 

@@ -195,7 +195,13 @@ impl Runner {
                     None
                 };
                 if let Some(channel) = bad {
-                    trace.push(&row(s, self.rolling_radius_m), &meas, demand_pa, &cmd, &signals);
+                    trace.push(
+                        &row(s, self.rolling_radius_m),
+                        &meas,
+                        demand_pa,
+                        &cmd,
+                        &signals,
+                    );
                     return Err(SimError::NonFinite { t_s, channel });
                 }
             }

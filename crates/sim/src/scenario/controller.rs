@@ -6,6 +6,7 @@ use std::path::Path;
 use absbench_control::{
     BenchModel, ControllerConfig, ControllerKind, PaperFuzzyParams, RlsVariant, RoadInput,
 };
+use absbench_core::units::BAR_TO_PA;
 use absbench_plant::BenchParams;
 
 use super::error::Problems;
@@ -40,10 +41,22 @@ pub(crate) fn default_config(
             p.model = model;
             p.sample_time_s = control_period_s;
         }
-        ControllerConfig::BangBang(p) => p.model = model,
-        ControllerConfig::Pi(p) => p.model = model,
-        ControllerConfig::Bosch(p) => p.model = model,
-        ControllerConfig::Oracle(p) => p.model = model,
+        ControllerConfig::BangBang(p) => {
+            p.model = model;
+            p.sample_time_s = control_period_s;
+        }
+        ControllerConfig::Pi(p) => {
+            p.model = model;
+            p.sample_time_s = control_period_s;
+        }
+        ControllerConfig::Bosch(p) => {
+            p.model = model;
+            p.sample_time_s = control_period_s;
+        }
+        ControllerConfig::Oracle(p) => {
+            p.model = model;
+            p.sample_time_s = control_period_s;
+        }
         _ => {}
     }
     c
@@ -77,7 +90,13 @@ fn number(p: &mut Problems<'_>, key: &str, v: &Sp<toml::Value>, min: f64, max: f
         toml::Value::Float(f) => *f,
         toml::Value::Integer(i) => *i as f64,
         other => {
-            p.at(sp(v), format!("`controller.{key}` must be a number, not {}", other.type_str()));
+            p.at(
+                sp(v),
+                format!(
+                    "`controller.{key}` must be a number, not {}",
+                    other.type_str()
+                ),
+            );
             return None;
         }
     };
@@ -96,7 +115,13 @@ fn string<'v>(p: &mut Problems<'_>, key: &str, v: &'v Sp<toml::Value>) -> Option
     match v.get_ref() {
         toml::Value::String(s) => Some(s),
         other => {
-            p.at(sp(v), format!("`controller.{key}` must be a string, not {}", other.type_str()));
+            p.at(
+                sp(v),
+                format!(
+                    "`controller.{key}` must be a string, not {}",
+                    other.type_str()
+                ),
+            );
             None
         }
     }
@@ -106,7 +131,13 @@ fn boolean(p: &mut Problems<'_>, key: &str, v: &Sp<toml::Value>) -> Option<bool>
     match v.get_ref() {
         toml::Value::Boolean(b) => Some(*b),
         other => {
-            p.at(sp(v), format!("`controller.{key}` must be true or false, not {}", other.type_str()));
+            p.at(
+                sp(v),
+                format!(
+                    "`controller.{key}` must be true or false, not {}",
+                    other.type_str()
+                ),
+            );
             None
         }
     }
@@ -121,6 +152,15 @@ macro_rules! num {
     };
 }
 
+/// Sets `$field` (SI) from a key given in `$scale` units (bar → Pa).
+macro_rules! num_scaled {
+    ($p:expr, $key:expr, $v:expr, $field:expr, $min:expr, $max:expr, $scale:expr) => {
+        if let Some(x) = number($p, $key, $v, $min, $max) {
+            $field = x * $scale;
+        }
+    };
+}
+
 /// Builds the controller configuration (`None` when `[controller]` is absent: paper-fuzzy).
 pub(crate) fn config(
     p: &mut Problems<'_>,
@@ -130,7 +170,11 @@ pub(crate) fn config(
     base_dir: &Path,
 ) -> Option<ControllerConfig> {
     let Some(table) = raw else {
-        return Some(default_config(ControllerKind::PaperFuzzy, bench, control_period_s));
+        return Some(default_config(
+            ControllerKind::PaperFuzzy,
+            bench,
+            control_period_s,
+        ));
     };
     let kind_entry = table.get_ref().iter().find(|(k, _)| k.get_ref() == "kind");
     let kind = match kind_entry {
@@ -146,7 +190,10 @@ pub(crate) fn config(
                     let names: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
                     p.at(
                         sp(v),
-                        format!("unknown controller `{name}` (expected one of {})", names.join(", ")),
+                        format!(
+                            "unknown controller `{name}` (expected one of {})",
+                            names.join(", ")
+                        ),
                     );
                     return None;
                 }
@@ -161,40 +208,80 @@ pub(crate) fn config(
         }
         let known = match &mut c {
             ControllerConfig::PaperFuzzy(x) => paper_key(p, key, v, x, base_dir),
-            ControllerConfig::BangBang(x) => match key {
-                "cutout_speed_mps" => {
-                    num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0);
-                    true
+            ControllerConfig::BangBang(x) => 'k: {
+                let b = BAR_TO_PA;
+                match key {
+                    "cutout_speed_mps" => num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0),
+                    "slip_ref" => num!(p, key, v, x.slip_ref, 0.0, 1.0),
+                    "rate_bar_per_s" => num_scaled!(p, key, v, x.rate_pa_per_s, 1e-3, 1e6, b),
+                    _ => break 'k false,
                 }
-                _ => false,
-            },
-            ControllerConfig::Pi(x) => match key {
-                "cutout_speed_mps" => {
-                    num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0);
-                    true
+                true
+            }
+            ControllerConfig::Pi(x) => 'k: {
+                let b = BAR_TO_PA;
+                match key {
+                    "cutout_speed_mps" => num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0),
+                    "slip_ref" => num!(p, key, v, x.slip_ref, 0.0, 1.0),
+                    "kp_bar" => num_scaled!(p, key, v, x.kp_pa, 0.0, 1e6, b),
+                    "ki_bar_per_s" => num_scaled!(p, key, v, x.ki_pa_per_s, 0.0, 1e8, b),
+                    _ => break 'k false,
                 }
-                _ => false,
-            },
-            ControllerConfig::Bosch(x) => match key {
-                "cutout_speed_mps" => {
-                    num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0);
-                    true
+                true
+            }
+            ControllerConfig::Bosch(x) => 'k: {
+                let b = BAR_TO_PA;
+                match key {
+                    "cutout_speed_mps" => num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0),
+                    "decel_threshold_mps2" => num!(p, key, v, x.decel_threshold_mps2, 0.0, 1e4),
+                    "accel_threshold_mps2" => num!(p, key, v, x.accel_threshold_mps2, 0.0, 1e4),
+                    "high_accel_threshold_mps2" => {
+                        num!(p, key, v, x.high_accel_threshold_mps2, 0.0, 1e4)
+                    }
+                    "slip_threshold" => num!(p, key, v, x.slip_threshold, 0.0, 1.0),
+                    "build_rate_bar_per_s" => {
+                        num_scaled!(p, key, v, x.build_rate_pa_per_s, 1e-3, 1e6, b)
+                    }
+                    "dump_rate_bar_per_s" => {
+                        num_scaled!(p, key, v, x.dump_rate_pa_per_s, 1e-3, 1e6, b)
+                    }
+                    "step_bar" => num_scaled!(p, key, v, x.step_pa, 0.0, 1000.0, b),
+                    "step_interval_samples" => {
+                        if let Some(n) = number(p, key, v, 1.0, 1000.0) {
+                            x.step_interval_samples = n.round() as u32;
+                        }
+                    }
+                    _ => break 'k false,
                 }
-                _ => false,
-            },
-            ControllerConfig::Oracle(x) => match key {
-                "cutout_speed_mps" => {
-                    num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0);
-                    true
+                true
+            }
+            ControllerConfig::Oracle(x) => 'k: {
+                let b = BAR_TO_PA;
+                match key {
+                    "cutout_speed_mps" => num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0),
+                    "peak_slip_fraction" => num!(p, key, v, x.peak_slip_fraction, 0.0, 2.0),
+                    "min_slip_ref" => num!(p, key, v, x.min_slip_ref, 0.0, 1.0),
+                    "max_slip_ref" => num!(p, key, v, x.max_slip_ref, 0.0, 1.0),
+                    "kp_bar" => num_scaled!(p, key, v, x.kp_pa, 0.0, 1e6, b),
+                    "ki_bar_per_s" => num_scaled!(p, key, v, x.ki_pa_per_s, 0.0, 1e8, b),
+                    "feedforward" => {
+                        if let Some(f) = boolean(p, key, v) {
+                            x.feedforward = f;
+                        }
+                    }
+                    _ => break 'k false,
                 }
-                _ => false,
-            },
+                true
+            }
             _ => false,
         };
         if !known {
             p.at(
                 sp(k),
-                format!("unknown key `controller.{key}` for controller kind `{}`", kind.name()),
+                format!(
+                    "unknown key `controller.{key}` for controller kind `{}`",
+                    kind.name()
+                ),
             );
         }
     }
@@ -231,7 +318,9 @@ fn paper_key(
                     "standard" => x.rls = RlsVariant::Standard,
                     other => p.at(
                         sp(v),
-                        format!("unknown `controller.rls` = \"{other}\" (expected paper or standard)"),
+                        format!(
+                            "unknown `controller.rls` = \"{other}\" (expected paper or standard)"
+                        ),
                     ),
                 }
             }
@@ -242,7 +331,9 @@ fn paper_key(
                     Some(r) => x.road_input = r,
                     None => p.at(
                         sp(v),
-                        format!("unknown `controller.road_input` = \"{s}\" (expected slip or slope)"),
+                        format!(
+                            "unknown `controller.road_input` = \"{s}\" (expected slip or slope)"
+                        ),
                     ),
                 }
             }

@@ -36,8 +36,8 @@ use absbench_plant::{
     SegmentStart, SensorParams, SurfaceSchedule, SurfaceSegment, TabulatedCurve,
 };
 
-pub use error::{Problem, ScenarioError};
 use error::{LineIndex, Problems};
+pub use error::{Problem, ScenarioError};
 use raw::{Num, Points, RawScenario, Sp};
 
 /// The scenario schema version this crate reads.
@@ -103,7 +103,10 @@ impl Scenario {
             problems: vec![Problem {
                 line: 0,
                 col: 0,
-                msg: format!("not valid utf-8 text (byte {})", e.utf8_error().valid_up_to()),
+                msg: format!(
+                    "not valid utf-8 text (byte {})",
+                    e.utf8_error().valid_up_to()
+                ),
             }],
         })?;
         Self::parse(&text, path)
@@ -158,13 +161,13 @@ impl Scenario {
     /// The bench configuration of this scenario.
     #[must_use]
     pub fn bench_config(&self) -> BenchConfig {
-        let mut params = self.bench.clone();
+        let mut params = self.bench;
         params.stop_speed_mps = self.stop_speed_mps;
-        let mut sensors = self.sensors.clone();
+        let mut sensors = self.sensors;
         sensors.seed = self.seed;
         BenchConfig {
             params,
-            brake: self.brake.clone(),
+            brake: self.brake,
             surface: SurfaceSchedule::new(self.surfaces.clone())
                 .expect("surfaces were validated when the scenario was read"),
             normal_load: self.load.clone(),
@@ -311,9 +314,7 @@ fn validate(
             None
         }
         (Some(v), None) => check_num(p, v, "initial_speed_mps", 0.0, true, 150.0),
-        (None, Some(v)) => {
-            check_num(p, v, "initial_speed_kph", 0.0, true, 540.0).map(kph_to_mps)
-        }
+        (None, Some(v)) => check_num(p, v, "initial_speed_kph", 0.0, true, 540.0).map(kph_to_mps),
         (None, None) => {
             p.at(None, "missing `initial_speed_mps` (or `initial_speed_kph`)");
             None
@@ -335,7 +336,13 @@ fn validate(
         None => 1,
     };
     let record_rate_hz = num_or(p, &raw.record_rate_hz, "record_rate_hz", 1000.0, POS);
-    let stop_speed_mps = num_or(p, &raw.stop_speed_mps, "stop_speed_mps", 0.1, (0.0, true, 50.0));
+    let stop_speed_mps = num_or(
+        p,
+        &raw.stop_speed_mps,
+        "stop_speed_mps",
+        0.1,
+        (0.0, true, 50.0),
+    );
     let control_period_s = num_or(
         p,
         &raw.control_period_s,
@@ -348,7 +355,13 @@ fn validate(
     let mut bench = BenchParams::default();
     if let Some(b) = &raw.bench {
         let load_given = b.normal_load_n.is_some() || b.drum_radius_m.is_some();
-        bench.normal_load_n = num_or(p, &b.normal_load_n, "bench.normal_load_n", bench.normal_load_n, POS);
+        bench.normal_load_n = num_or(
+            p,
+            &b.normal_load_n,
+            "bench.normal_load_n",
+            bench.normal_load_n,
+            POS,
+        );
         bench.rolling_radius_m = num_or(
             p,
             &b.rolling_radius_m,
@@ -386,7 +399,11 @@ fn validate(
         );
         // The belt emulates a quarter car: IB = (Fz/g)·RT² unless given.
         let quarter_car = bench.normal_load_n / G_MPS2 * bench.drum_radius_m * bench.drum_radius_m;
-        let default_ib = if load_given { quarter_car } else { bench.belt_inertia_kg_m2 };
+        let default_ib = if load_given {
+            quarter_car
+        } else {
+            bench.belt_inertia_kg_m2
+        };
         bench.belt_inertia_kg_m2 = num_or(
             p,
             &b.belt_inertia_kg_m2,
@@ -471,7 +488,13 @@ fn validate(
     };
 
     let sensors = sensors(p, raw.sensors.as_ref());
-    let controller = controller::config(p, raw.controller.as_ref(), &bench, control_period_s, base_dir);
+    let controller = controller::config(
+        p,
+        raw.controller.as_ref(),
+        &bench,
+        control_period_s,
+        base_dir,
+    );
 
     if let Err(e) = bench.validate() {
         p.at(None, format!("bench: {e}"));
@@ -517,7 +540,13 @@ fn brake_model(p: &mut Problems<'_>, raw: Option<&raw::RawBrake>) -> BrakeModel 
         },
     };
     let mut h = HydraulicParams::default();
-    h.dead_time_s = num_or(p, &b.dead_time_s, "brake.dead_time_s", h.dead_time_s, (0.0, false, 1.0));
+    h.dead_time_s = num_or(
+        p,
+        &b.dead_time_s,
+        "brake.dead_time_s",
+        h.dead_time_s,
+        (0.0, false, 1.0),
+    );
     h.time_constant_s = num_or(
         p,
         &b.time_constant_s,
@@ -547,7 +576,10 @@ fn brake_model(p: &mut Problems<'_>, raw: Option<&raw::RawBrake>) -> BrakeModel 
             (&b.fall_rate_bar_per_s, "fall_rate_bar_per_s"),
         ] {
             if let Some(v) = v {
-                p.at(sp(v), format!("`brake.{key}` has no effect with model = \"ideal\""));
+                p.at(
+                    sp(v),
+                    format!("`brake.{key}` has no effect with model = \"ideal\""),
+                );
             }
         }
         BrakeModel::Ideal
@@ -556,9 +588,16 @@ fn brake_model(p: &mut Problems<'_>, raw: Option<&raw::RawBrake>) -> BrakeModel 
     }
 }
 
-fn surfaces(p: &mut Problems<'_>, raw: &[Sp<raw::RawSurface>], base_dir: &Path) -> Vec<SurfaceSegment> {
+fn surfaces(
+    p: &mut Problems<'_>,
+    raw: &[Sp<raw::RawSurface>],
+    base_dir: &Path,
+) -> Vec<SurfaceSegment> {
     if raw.is_empty() {
-        p.at(None, "no `[[surface]]` given: at least one surface is needed");
+        p.at(
+            None,
+            "no `[[surface]]` given: at least one surface is needed",
+        );
         return Vec::new();
     }
     let mut out = Vec::with_capacity(raw.len());
@@ -571,7 +610,10 @@ fn surfaces(p: &mut Problems<'_>, raw: &[Sp<raw::RawSurface>], base_dir: &Path) 
             (Some(t), None) => (check_num(p, t, "from_s", 0.0, false, 1e6), false, t.span()),
             (None, Some(m)) => (check_num(p, m, "from_m", 0.0, false, 1e7), true, m.span()),
             (Some(t), Some(_)) => {
-                p.at(sp(t), format!("{here}: give either `from_s` or `from_m`, not both"));
+                p.at(
+                    sp(t),
+                    format!("{here}: give either `from_s` or `from_m`, not both"),
+                );
                 (None, false, t.span())
             }
             (None, None) => {
@@ -593,7 +635,10 @@ fn surfaces(p: &mut Problems<'_>, raw: &[Sp<raw::RawSurface>], base_dir: &Path) 
                 check_num(p, r, "ramp_m", 0.0, false, 1e7).unwrap_or(0.0)
             }
             (Some(r), Some(_)) => {
-                p.at(sp(r), format!("{here}: give either `ramp_s` or `ramp_m`, not both"));
+                p.at(
+                    sp(r),
+                    format!("{here}: give either `ramp_s` or `ramp_m`, not both"),
+                );
                 0.0
             }
             (None, None) => 0.0,
@@ -608,7 +653,10 @@ fn surfaces(p: &mut Problems<'_>, raw: &[Sp<raw::RawSurface>], base_dir: &Path) 
                         );
                     }
                     if ramp > 0.0 {
-                        p.at(Some(start_span.clone()), format!("{here}: the first surface cannot have a ramp"));
+                        p.at(
+                            Some(start_span.clone()),
+                            format!("{here}: the first surface cannot have a ramp"),
+                        );
                     }
                 }
                 Some((prev_start, prev_end, prev_dist)) => {
@@ -678,15 +726,19 @@ fn surface_curve(
     if let Some(m) = &s.model
         && s.road.is_none()
     {
-        p.at(sp(m), format!("{here}: `model` only applies to a `road` preset"));
+        p.at(
+            sp(m),
+            format!("{here}: `model` only applies to a `road` preset"),
+        );
     }
-    let checked = |p: &mut Problems<'_>, curve: FrictionCurve, span: Range<usize>, label: String| {
-        match curve.validate("") {
-            Ok(()) => Some((curve, label)),
-            Err(e) => {
-                p.at(Some(span), format!("{here}: {e}"));
-                None
-            }
+    let checked = |p: &mut Problems<'_>,
+                   curve: FrictionCurve,
+                   span: Range<usize>,
+                   label: String| match curve.validate("") {
+        Ok(()) => Some((curve, label)),
+        Err(e) => {
+            p.at(Some(span), format!("{here}: {e}"));
+            None
         }
     };
     if let Some(r) = &s.road {
@@ -694,7 +746,11 @@ fn surface_curve(
             let names: Vec<&str> = Road::ALL.iter().map(Road::name).collect();
             p.at(
                 sp(r),
-                format!("{here}: unknown road `{}` (expected one of {})", r.get_ref(), names.join(", ")),
+                format!(
+                    "{here}: unknown road `{}` (expected one of {})",
+                    r.get_ref(),
+                    names.join(", ")
+                ),
             );
             return None;
         };
@@ -703,7 +759,10 @@ fn surface_curve(
             Some((m, "pacejka")) => match road.pacejka() {
                 Some(c) => c,
                 None => {
-                    p.at(sp(m), format!("{here}: road `{}` has no pacejka preset", road.name()));
+                    p.at(
+                        sp(m),
+                        format!("{here}: road `{}` has no pacejka preset", road.name()),
+                    );
                     return None;
                 }
             },
@@ -719,12 +778,21 @@ fn surface_curve(
     }
     if let Some(b) = &s.burckhardt {
         let r = b.get_ref();
-        let curve = FrictionCurve::Burckhardt { c1: r.c1, c2: r.c2, c3: r.c3 };
+        let curve = FrictionCurve::Burckhardt {
+            c1: r.c1,
+            c2: r.c2,
+            c3: r.c3,
+        };
         return checked(p, curve, b.span(), "burckhardt".to_owned());
     }
     if let Some(m) = &s.pacejka {
         let r = m.get_ref();
-        let curve = FrictionCurve::Pacejka { b: r.b, c: r.c, d: r.d, e: r.e };
+        let curve = FrictionCurve::Pacejka {
+            b: r.b,
+            c: r.c,
+            d: r.d,
+            e: r.e,
+        };
         return checked(p, curve, m.span(), "pacejka".to_owned());
     }
     if let Some(c) = &s.csv {
@@ -764,7 +832,9 @@ fn schedule(
         Some((i, other)) => {
             p.at(
                 sp(i),
-                format!("`{section}.interpolation` = \"{other}\" is unknown (expected step or linear)"),
+                format!(
+                    "`{section}.interpolation` = \"{other}\" is unknown (expected step or linear)"
+                ),
             );
             false
         }
@@ -784,7 +854,14 @@ fn schedule(
             );
             fallback
         }
-        (None, Some(c)) => match check_num(p, c, &format!("{section}.{constant_key}"), min, min_open, max) {
+        (None, Some(c)) => match check_num(
+            p,
+            c,
+            &format!("{section}.{constant_key}"),
+            min,
+            min_open,
+            max,
+        ) {
             Some(v) => Schedule::constant(v * to_si),
             None => fallback,
         },
@@ -799,7 +876,10 @@ fn schedule(
             for pt in pts.get_ref() {
                 let [t, v] = *pt.get_ref();
                 if !t.is_finite() || t < 0.0 {
-                    p.at(sp(pt), format!("`{section}.{points_key}`: time {t} must be finite and >= 0"));
+                    p.at(
+                        sp(pt),
+                        format!("`{section}.{points_key}`: time {t} must be finite and >= 0"),
+                    );
                     ok = false;
                 } else if t <= prev_t {
                     p.at(
@@ -810,7 +890,8 @@ fn schedule(
                     );
                     ok = false;
                 }
-                let in_range = v.is_finite() && (if min_open { v > min } else { v >= min }) && v <= max;
+                let in_range =
+                    v.is_finite() && (if min_open { v > min } else { v >= min }) && v <= max;
                 if !in_range {
                     let lo = if min_open { "> " } else { ">= " };
                     p.at(
@@ -851,19 +932,28 @@ fn sensors(p: &mut Problems<'_>, raw: Option<&raw::RawSensors>) -> SensorParams 
     if let Some(n) = &r.wheel_notches {
         let v = *n.get_ref();
         if !(1..=10_000).contains(&v) {
-            p.at(sp(n), format!("`sensors.wheel_notches` = {v} must be in 1..=10000"));
+            p.at(
+                sp(n),
+                format!("`sensors.wheel_notches` = {v} must be in 1..=10000"),
+            );
         } else {
             s.wheel_notches = v as u32;
         }
     }
-    s.wheel_timing_jitter_s = num_or(
+    s.notch_jitter_s = num_or(
         p,
-        &r.wheel_timing_jitter_s,
-        "sensors.wheel_timing_jitter_s",
-        s.wheel_timing_jitter_s,
+        &r.notch_jitter_s,
+        "sensors.notch_jitter_s",
+        s.notch_jitter_s,
         (0.0, false, 0.01),
     );
-    s.wheel_timeout_s = num_or(p, &r.wheel_timeout_s, "sensors.wheel_timeout_s", s.wheel_timeout_s, (0.0, true, 10.0));
+    s.wheel_timeout_s = num_or(
+        p,
+        &r.wheel_timeout_s,
+        "sensors.wheel_timeout_s",
+        s.wheel_timeout_s,
+        (0.0, true, 10.0),
+    );
     s.pressure_noise_pa = num_or(
         p,
         &r.pressure_noise_bar,

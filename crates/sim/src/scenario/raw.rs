@@ -120,7 +120,7 @@ pub(crate) struct RawPad {
 pub(crate) struct RawSensors {
     pub ideal: Option<bool>,
     pub wheel_notches: Option<Sp<i64>>,
-    pub wheel_timing_jitter_s: Num,
+    pub notch_jitter_s: Num,
     pub wheel_timeout_s: Num,
     pub pressure_noise_bar: Num,
     pub pressure_offset_bar: Num,

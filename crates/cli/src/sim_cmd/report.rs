@@ -1,0 +1,513 @@
+//! Tables and reports: the comparison table of `compare`, and the paper report of `paper` (Markdown and a
+//! self-contained HTML page with inline SVG figures) that sets our numbers beside the paper's.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use absbench_sim::Channel;
+use absbench_sim::metrics::{RoadClass, SegmentSummary, Summary};
+
+use super::Outcome;
+
+/// A table in three forms.
+pub(crate) struct Table {
+    /// Plain text for the terminal.
+    pub text: String,
+    /// Markdown.
+    pub markdown: String,
+    /// CSV.
+    pub csv: String,
+}
+
+fn f(v: Option<f64>, digits: usize) -> String {
+    match v {
+        Some(x) if x.is_finite() => format!("{x:.digits$}"),
+        _ => "-".to_owned(),
+    }
+}
+
+fn render(header: &[String], rows: &[Vec<String>]) -> Table {
+    let widths: Vec<usize> = (0..header.len())
+        .map(|j| {
+            rows.iter()
+                .map(|r| r[j].chars().count())
+                .chain([header[j].chars().count()])
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    let line = |cells: &[String]| -> String {
+        cells
+            .iter()
+            .zip(&widths)
+            .map(|(c, w)| format!("{c:<w$}"))
+            .collect::<Vec<_>>()
+            .join("  ")
+            .trim_end()
+            .to_owned()
+    };
+    let mut text = line(header) + "\n";
+    for r in rows {
+        text += &(line(r) + "\n");
+    }
+    let mut markdown = format!("| {} |\n", header.join(" | "));
+    markdown += &format!("|{}\n", "---|".repeat(header.len()));
+    for r in rows {
+        markdown += &format!("| {} |\n", r.join(" | "));
+    }
+    let quote = |c: &String| {
+        if c.contains([',', '"']) {
+            format!("\"{}\"", c.replace('"', "\"\""))
+        } else {
+            c.clone()
+        }
+    };
+    let mut csv = header.iter().map(quote).collect::<Vec<_>>().join(",") + "\n";
+    for r in rows {
+        csv += &(r.iter().map(quote).collect::<Vec<_>>().join(",") + "\n");
+    }
+    Table {
+        text,
+        markdown,
+        csv,
+    }
+}
+
+/// The comparison table of several controllers on one scenario.
+pub(crate) fn comparison(outcomes: &[Outcome]) -> Table {
+    let mut header: Vec<String> = [
+        "controller",
+        "stopped",
+        "stopping_distance_m",
+        "stopping_time_s",
+        "adhesion_utilization",
+        "adhesion_utilization_r13h",
+        "wheel_lock_time_s",
+        "belt_speed_estimate_rmse_mps",
+        "road_type_accuracy",
+        "pressure_cycles_per_s",
+    ]
+    .iter()
+    .map(|s| (*s).to_owned())
+    .collect();
+    if let Some(o) = outcomes.first() {
+        for g in &o.summary.segments {
+            header.push(format!("slip_p50[{}:{}]", g.index, g.road));
+        }
+    }
+    let rows: Vec<Vec<String>> = outcomes
+        .iter()
+        .map(|o| {
+            let s = &o.summary;
+            let mut r = vec![
+                s.controller.clone(),
+                if o.error.is_some() {
+                    "failed".to_owned()
+                } else {
+                    s.stopped.to_string()
+                },
+                f(s.stopping_distance_m, 2),
+                f(s.stopping_time_s, 3),
+                f(s.adhesion_utilization, 3),
+                f(s.adhesion_utilization_r13h, 3),
+                format!("{:.3}", s.wheel_lock_time_s),
+                f(s.belt_speed_estimate_rmse_mps, 3),
+                f(s.road_type_accuracy, 3),
+                f(s.pressure_cycles_per_s, 1),
+            ];
+            for g in &s.segments {
+                r.push(f(g.slip_p50, 3));
+            }
+            r
+        })
+        .collect();
+    render(&header, &rows)
+}
+
+/// One of the paper's tests, run on the real bench and on the simplified model.
+pub(crate) struct PaperTest {
+    /// File stem (`fig14-dry-wet`).
+    pub stem: String,
+    /// The "real" bench.
+    pub real: Outcome,
+    /// The "simulated" simplified model (ideal brake and sensors).
+    pub simulated: Outcome,
+    /// The figure, PNG.
+    pub figure_png: PathBuf,
+    /// The figure, SVG.
+    pub figure_svg: PathBuf,
+}
+
+/// The written report.
+pub(crate) struct Report {
+    /// Terminal summary with verdicts.
+    pub text: String,
+    /// report.md.
+    pub markdown: String,
+    /// report.html (self-contained).
+    pub html: String,
+}
+
+/// What the paper reports for a test (Section IV; MODEL.md §4): a sentence, and per segment the slip.
+fn paper_says(stem: &str) -> (&'static str, &'static [&'static str]) {
+    if stem.starts_with("fig13") {
+        (
+            "real, simulated and estimated belt speeds agree; the estimated brake pressure is close to \
+             the measured one; the road type is identified",
+            &["(not stated)"],
+        )
+    } else if stem.starts_with("fig14") {
+        ("slip 0.13 on dry, 0.14–0.18 on wet", &["0.13", "0.14–0.18"])
+    } else if stem.starts_with("fig15") {
+        (
+            "slip 0.15–0.16 on wet, 0.15–0.18 on snow; the pressure drops on snow",
+            &["0.15–0.16", "0.15–0.18"],
+        )
+    } else if stem.starts_with("fig16") {
+        (
+            "the road type and the pressure follow the change",
+            &["(not stated)", "(not stated)"],
+        )
+    } else {
+        ("(not a test of the paper)", &[])
+    }
+}
+
+/// The issue's band for the median slip of a surface class.
+pub(crate) fn slip_band(class: Option<RoadClass>) -> Option<(f64, f64)> {
+    match class? {
+        RoadClass::Dry => Some((0.10, 0.16)),
+        RoadClass::Wet => Some((0.12, 0.20)),
+        RoadClass::Snow => Some((0.12, 0.22)),
+        RoadClass::Ice => None,
+    }
+}
+
+/// Least adhesion utilisation (whole stop and each segment's µ/µ*).
+pub(crate) const MIN_UTILIZATION: f64 = 0.85;
+/// Largest belt-speed estimate RMS error, m/s.
+pub(crate) const MAX_VHAT_RMSE_MPS: f64 = 0.5;
+
+/// One pass/fail line.
+pub(crate) struct Check {
+    pub what: String,
+    pub value: String,
+    pub band: String,
+    pub pass: bool,
+}
+
+fn segment_checks(g: &SegmentSummary, out: &mut Vec<Check>) {
+    let label = format!("segment {} ({})", g.index, g.road);
+    if let Some((lo, hi)) = slip_band(g.road_class) {
+        out.push(Check {
+            what: format!("{label}: slip p50"),
+            value: f(g.slip_p50, 3),
+            band: format!("{lo:.2}–{hi:.2}"),
+            pass: g.slip_p50.is_some_and(|p| p >= lo && p <= hi),
+        });
+    }
+    if g.samples > 0 {
+        out.push(Check {
+            what: format!("{label}: µ used / µ*"),
+            value: f(g.mu_utilization, 3),
+            band: format!("≥ {MIN_UTILIZATION:.2}"),
+            pass: g.mu_utilization.is_some_and(|u| u >= MIN_UTILIZATION),
+        });
+    }
+}
+
+/// Every band check of one run (the issue's "results to reach").
+pub(crate) fn checks(s: &Summary) -> Vec<Check> {
+    let mut out = Vec::new();
+    for g in &s.segments {
+        segment_checks(g, &mut out);
+    }
+    out.push(Check {
+        what: "no locked wheel above the cut-out speed".into(),
+        value: format!("{:.3} s", s.wheel_lock_time_s),
+        band: "0 s".into(),
+        pass: s.wheel_lock_time_s == 0.0,
+    });
+    out.push(Check {
+        what: "adhesion utilisation (whole ABS stop)".into(),
+        value: f(s.adhesion_utilization, 3),
+        band: format!("≥ {MIN_UTILIZATION:.2}"),
+        pass: s.adhesion_utilization.is_some_and(|u| u >= MIN_UTILIZATION),
+    });
+    out.push(Check {
+        what: "belt-speed estimate RMS error".into(),
+        value: format!("{} m/s", f(s.belt_speed_estimate_rmse_mps, 3)),
+        band: format!("< {MAX_VHAT_RMSE_MPS:.1} m/s"),
+        pass: s
+            .belt_speed_estimate_rmse_mps
+            .is_some_and(|e| e < MAX_VHAT_RMSE_MPS),
+    });
+    out
+}
+
+/// RMS difference of the belt speeds of two runs over their common samples (same record rate), m/s.
+fn speed_difference_rms(a: &Outcome, b: &Outcome) -> Option<f64> {
+    let va = a.trace.get(Channel::BeltSpeed);
+    let vb = b.trace.get(Channel::BeltSpeed);
+    let n = va.len().min(vb.len());
+    (n > 0).then(|| {
+        let s: f64 = (0..n).map(|k| (va[k] - vb[k]).powi(2)).sum();
+        (s / n as f64).sqrt()
+    })
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// Builds the paper report.
+pub(crate) fn paper_report(tests: &[PaperTest]) -> Report {
+    let mut text = String::new();
+    let mut md = String::new();
+    let mut html = String::new();
+    let _ = writeln!(
+        md,
+        "# absbench: the paper's tests (Cabrera et al. 2005, Section IV)\n"
+    );
+    let _ = writeln!(
+        md,
+        "Every test starts at 27.2 m/s with the driver's full pressure from t = 0. \"Real\" is the \
+         full bench model (hydraulic valve, notched-disc wheel sensor, noisy pressure sensor); \
+         \"simulated\" is the simplified model (ideal brake and sensors) run with the same \
+         controller; \"estimated\" is the controller's eq.-6 belt-speed estimate. The model's \
+         numbers are a reconstruction (MODEL.md): the paper's tables were lost.\n"
+    );
+    let _ = writeln!(
+        md,
+        "Bands (issue #5): slip p50 dry 0.10–0.16, wet 0.12–0.20, snow 0.12–0.22; no locked wheel \
+         above the cut-out speed; adhesion utilisation ≥ 0.85; v̂ RMS error < 0.5 m/s.\n"
+    );
+    let mut all_pass = 0usize;
+    let mut all_total = 0usize;
+    for t in tests {
+        let s = &t.real.summary;
+        let (says, paper_slips) = paper_says(&t.stem);
+        let _ = writeln!(text, "== {} ({})", t.stem, s.controller);
+        let _ = writeln!(md, "## {}\n", t.stem);
+        if !t.real.scenario.description.is_empty() {
+            let _ = writeln!(md, "{}\n", t.real.scenario.description);
+        }
+        if let Some(e) = &t.real.error {
+            let _ = writeln!(md, "**The run failed:** {e} (partial results kept).\n");
+            let _ = writeln!(text, "  run failed: {e}");
+        }
+        let _ = writeln!(md, "The paper reports: {says}.\n");
+        let _ = writeln!(
+            md,
+            "| segment | class | entered at (s) | slip p10 | p50 | p90 | paper's slip | µ/µ* | road type right |"
+        );
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+        for g in &s.segments {
+            let paper = paper_slips.get(g.index).copied().unwrap_or("-");
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                g.road,
+                g.road_class.map_or("-", |c| c.name()),
+                f(g.from_s, 2),
+                f(g.slip_p10, 3),
+                f(g.slip_p50, 3),
+                f(g.slip_p90, 3),
+                paper,
+                f(g.mu_utilization, 3),
+                f(g.road_type_accuracy, 2)
+            );
+            let _ = writeln!(
+                text,
+                "  {:<16} {:<4} slip p50 {} (p10 {}, p90 {}; paper {}), µ/µ* {}",
+                g.road,
+                g.road_class.map_or("-", |c| c.name()),
+                f(g.slip_p50, 3),
+                f(g.slip_p10, 3),
+                f(g.slip_p90, 3),
+                paper,
+                f(g.mu_utilization, 3)
+            );
+        }
+        let sim = &t.simulated.summary;
+        let _ = writeln!(md);
+        let _ = writeln!(md, "| measure | real bench | simulated model |");
+        let _ = writeln!(md, "|---|---|---|");
+        let rows: [(&str, String, String); 8] = [
+            (
+                "stopping distance (m)",
+                f(s.stopping_distance_m, 2),
+                f(sim.stopping_distance_m, 2),
+            ),
+            (
+                "stopping time (s)",
+                f(s.stopping_time_s, 3),
+                f(sim.stopping_time_s, 3),
+            ),
+            (
+                "adhesion utilisation",
+                f(s.adhesion_utilization, 3),
+                f(sim.adhesion_utilization, 3),
+            ),
+            (
+                "adhesion utilisation, R13-H window",
+                f(s.adhesion_utilization_r13h, 3),
+                f(sim.adhesion_utilization_r13h, 3),
+            ),
+            (
+                "wheel lock time (s)",
+                format!("{:.3}", s.wheel_lock_time_s),
+                format!("{:.3}", sim.wheel_lock_time_s),
+            ),
+            (
+                "v̂ RMS error (m/s)",
+                f(s.belt_speed_estimate_rmse_mps, 3),
+                f(sim.belt_speed_estimate_rmse_mps, 3),
+            ),
+            (
+                "road type accuracy",
+                f(s.road_type_accuracy, 3),
+                f(sim.road_type_accuracy, 3),
+            ),
+            (
+                "pressure cycles per s",
+                f(s.pressure_cycles_per_s, 1),
+                f(sim.pressure_cycles_per_s, 1),
+            ),
+        ];
+        for (k, a, b) in &rows {
+            let _ = writeln!(md, "| {k} | {a} | {b} |");
+        }
+        let diff = speed_difference_rms(&t.real, &t.simulated);
+        let _ = writeln!(
+            md,
+            "\nReal vs simulated belt speed: RMS difference {} m/s.\n",
+            f(diff, 3)
+        );
+        let _ = writeln!(
+            text,
+            "  stop {} m in {} s, utilisation {} (R13-H {}), lock {:.3} s, v̂ RMSE {} m/s, real−simulated speed RMS {} m/s",
+            f(s.stopping_distance_m, 2),
+            f(s.stopping_time_s, 2),
+            f(s.adhesion_utilization, 3),
+            f(s.adhesion_utilization_r13h, 3),
+            s.wheel_lock_time_s,
+            f(s.belt_speed_estimate_rmse_mps, 3),
+            f(diff, 3)
+        );
+        let _ = writeln!(md, "| check | ours | band | verdict |");
+        let _ = writeln!(md, "|---|---|---|---|");
+        for c in checks(s) {
+            all_total += 1;
+            all_pass += usize::from(c.pass);
+            let verdict = if c.pass { "pass" } else { "FAIL" };
+            let _ = writeln!(md, "| {} | {} | {} | {verdict} |", c.what, c.value, c.band);
+            let _ = writeln!(
+                text,
+                "  [{verdict}] {}: {} (band {})",
+                c.what, c.value, c.band
+            );
+        }
+        let png = t
+            .figure_png
+            .file_name()
+            .map(|n| format!("{}/{}", t.stem, n.to_string_lossy()))
+            .unwrap_or_default();
+        let _ = writeln!(md, "\n![{}]({png})\n", t.stem);
+    }
+    let _ = writeln!(md, "**{all_pass} of {all_total} checks pass.**");
+    let _ = writeln!(text, "{all_pass} of {all_total} checks pass");
+
+    // HTML: the Markdown's content as HTML, with the figures inlined as SVG.
+    let _ = writeln!(
+        html,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+         <title>absbench: the paper's tests</title><style>\
+         body{{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}}\
+         table{{border-collapse:collapse;margin:0.5em 0 1em}}td,th{{border:1px solid #bbb;padding:3px 8px;text-align:left}}\
+         th{{background:#eee}}.pass{{color:#176117}}.fail{{color:#b00;font-weight:bold}}\
+         .fig svg{{max-width:100%;height:auto}}</style></head><body>"
+    );
+    html += &markdown_to_html(&md, tests);
+    html += "</body></html>\n";
+    Report {
+        text,
+        markdown: md,
+        html,
+    }
+}
+
+/// A small Markdown → HTML conversion for the report's own Markdown (headings, paragraphs, tables,
+/// bold, images replaced by the inline SVG of the figure).
+fn markdown_to_html(md: &str, tests: &[PaperTest]) -> String {
+    let mut out = String::new();
+    let mut in_table = false;
+    let inline = |s: &str| -> String {
+        let e = escape(s);
+        // **bold**
+        let mut r = String::new();
+        for (i, part) in e.split("**").enumerate() {
+            if i % 2 == 1 {
+                let _ = write!(r, "<strong>{part}</strong>");
+            } else {
+                r += part;
+            }
+        }
+        r
+    };
+    for line in md.lines() {
+        if line.starts_with('|') {
+            let cells: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
+            if cells.iter().all(|c| c.chars().all(|ch| ch == '-')) {
+                continue;
+            }
+            if !in_table {
+                out += "<table><tr>";
+                for c in &cells {
+                    let _ = write!(out, "<th>{}</th>", inline(c));
+                }
+                out += "</tr>\n";
+                in_table = true;
+            } else {
+                out += "<tr>";
+                for c in &cells {
+                    let class = match *c {
+                        "pass" => " class=\"pass\"",
+                        "FAIL" => " class=\"fail\"",
+                        _ => "",
+                    };
+                    let _ = write!(out, "<td{class}>{}</td>", inline(c));
+                }
+                out += "</tr>\n";
+            }
+            continue;
+        }
+        if in_table {
+            out += "</table>\n";
+            in_table = false;
+        }
+        if let Some(h) = line.strip_prefix("## ") {
+            let _ = writeln!(out, "<h2>{}</h2>", inline(h));
+        } else if let Some(h) = line.strip_prefix("# ") {
+            let _ = writeln!(out, "<h1>{}</h1>", inline(h));
+        } else if let Some(rest) = line.strip_prefix("![") {
+            let stem = rest.split(']').next().unwrap_or("");
+            if let Some(t) = tests.iter().find(|t| t.stem == stem) {
+                let svg = std::fs::read_to_string(&t.figure_svg).unwrap_or_default();
+                let svg = match svg.find("<svg") {
+                    Some(i) => &svg[i..],
+                    None => "<p>(figure missing)</p>",
+                };
+                let _ = writeln!(out, "<div class=\"fig\">{svg}</div>");
+            }
+        } else if !line.trim().is_empty() {
+            let _ = writeln!(out, "<p>{}</p>", inline(line));
+        }
+    }
+    if in_table {
+        out += "</table>\n";
+    }
+    out
+}
