@@ -2,6 +2,8 @@
 //! 0.05 and 0.25 around a belt decelerating at 0.8 g), so that every fuzzy rule region is visited.
 //!
 //! Run: `cargo bench -p absbench-control --bench controller -- --warm-up-time 1 --measurement-time 3`
+// `criterion_group!` generates an undocumented `pub fn`.
+#![allow(missing_docs)]
 
 use std::hint::black_box;
 

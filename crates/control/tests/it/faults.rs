@@ -40,7 +40,8 @@ fn in_range(p: f64) -> bool {
 
 #[test]
 fn bad_values_are_flagged_and_the_command_stays_safe() {
-    let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -5.0, 1.0e12];
+    // −5 bar: below the −1 bar a pressure sensor offset may read.
+    let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -5.0e5, 1.0e12];
     for mut c in all() {
         for (field, flag) in [
             (0, fault::WHEEL_SPEED_INVALID),

@@ -44,7 +44,7 @@ fn meas(k: usize) -> Measurement {
     let t = k as f64 * 0.01;
     let v = (27.2 - 5.0 * t).max(0.0);
     let slip = 0.15 + 0.12 * (t * 50.0).sin();
-    let bad = k % 97 == 0; // sprinkle faults in too
+    let bad = k.is_multiple_of(97); // sprinkle faults in too
     Measurement {
         t_s: t,
         wheel_omega_rad_s: if bad {

@@ -90,6 +90,7 @@ fn estimator_freezes_while_the_wheel_is_locked() {
         let out = obs.update(Some(omega), Some(p), tm);
         assert!(!out.frozen);
     }
+    omega += (0.7 * phi - p * m.brake_gain_nm_per_pa / m.wheel_inertia_kg_m2) * tm;
     let before = obs.update(Some(omega), Some(p), tm);
     approx::assert_abs_diff_eq!(before.mu, 0.7, epsilon = 1e-6);
     // Lock: the wheel sits at ω = 0 under 100 bar. Unfrozen, the RLS would read

@@ -89,7 +89,7 @@ pub fn run(
             break;
         }
         let surf = surface(t);
-        if tick % 100 == 0 {
+        if tick.is_multiple_of(100) {
             valve_in = last_cmd;
             let meas = Measurement {
                 t_s: t,
