@@ -1,0 +1,8 @@
+//! The plant crate's one integration-test binary.
+
+mod dynamics;
+mod no_alloc;
+mod sensors;
+mod stopping;
+mod surfaces;
+mod util;

@@ -1,0 +1,119 @@
+//! The hot path (`Bench::step` and `Bench::measure`) does not allocate.
+//!
+//! A counting global allocator counts allocations only on threads that switch counting on, so the
+//! other tests of this binary, running in parallel, do not disturb the count.
+
+use absbench_plant::{
+    Bench, BenchConfig, FrictionCurve, Integrator, Road, Schedule, SegmentStart, SurfaceSchedule,
+    SurfaceSegment, TabulatedCurve,
+};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::Arc;
+
+struct Counting;
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<u64> = const { Cell::new(0) };
+}
+
+fn note() {
+    // `try_with`: the allocator may run while thread-locals are being torn down.
+    let _ = COUNTING.try_with(|on| {
+        if on.get() {
+            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+        }
+    });
+}
+
+// A global allocator is unsafe by nature; it only forwards to `System`.
+#[allow(unsafe_code)]
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations_in(f: impl FnOnce()) -> u64 {
+    COUNT.with(|c| c.set(0));
+    COUNTING.with(|on| on.set(true));
+    f();
+    COUNTING.with(|on| on.set(false));
+    COUNT.with(|c| c.get())
+}
+
+fn busy_config(integrator: Integrator) -> BenchConfig {
+    let table = TabulatedCurve::from_points(
+        vec![0.0, 0.05, 0.15, 0.4, 1.0],
+        vec![0.0, 0.7, 1.0, 0.9, 0.75],
+    )
+    .unwrap();
+    let mut c = BenchConfig::default();
+    c.params.integrator = integrator;
+    c.surface = SurfaceSchedule::new(vec![
+        SurfaceSegment::new(
+            SegmentStart::Time(0.0),
+            Road::DryAsphalt.burckhardt(),
+            "dry",
+        ),
+        SurfaceSegment {
+            ramp: 0.3,
+            ..SurfaceSegment::new(
+                SegmentStart::Time(0.3),
+                Road::WetAsphalt.pacejka().unwrap(),
+                "wet",
+            )
+        },
+        SurfaceSegment::new(
+            SegmentStart::Time(0.7),
+            FrictionCurve::Table(Arc::new(table)),
+            "table",
+        ),
+    ])
+    .unwrap();
+    c.normal_load = Schedule::linear(vec![(0.0, 3200.0), (1.0, 3600.0)]).unwrap();
+    c.pad_friction = Schedule::steps(vec![(0.0, 1.0), (0.5, 0.8)]).unwrap();
+    c
+}
+
+#[test]
+fn step_and_measure_do_not_allocate() {
+    for integrator in [Integrator::SemiImplicitEuler, Integrator::Rk4] {
+        let mut b = Bench::new(busy_config(integrator)).unwrap();
+        // Warm-up.
+        for _ in 0..100 {
+            b.step(5.0e6);
+        }
+        let mut sink = 0.0;
+        let n = allocations_in(|| {
+            for k in 0..10_000u64 {
+                let cmd = if (k / 500) % 2 == 0 { 9.0e6 } else { 2.0e6 };
+                b.step(cmd);
+                if k % 100 == 0 {
+                    let m = b.measure(cmd);
+                    sink += m.wheel_omega_rad_s + m.brake_pressure_pa + b.truth().peak_mu;
+                }
+            }
+        });
+        assert!(sink.is_finite());
+        assert_eq!(n, 0, "{integrator:?}: {n} allocations in 10k steps");
+        // The counter does count: an allocation on this thread is seen.
+        let seen = allocations_in(|| {
+            let v: Vec<u64> = Vec::with_capacity(std::hint::black_box(16));
+            std::hint::black_box(v);
+        });
+        assert_eq!(seen, 1);
+    }
+}
