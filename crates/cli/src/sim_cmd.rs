@@ -77,6 +77,20 @@ pub fn run(cmd: SimCommand) -> anyhow::Result<ExitCode> {
     }
 }
 
+/// Writes to stdout, ignoring a closed pipe (`absbench paper | head` must not panic).
+fn say(text: &str) {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes());
+    let _ = out.flush();
+}
+
+/// Writes a warning line to stderr, ignoring write errors.
+fn warn(text: &str) {
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr().lock(), "warning: {text}");
+}
+
 fn parse_kind(name: &str) -> anyhow::Result<ControllerKind> {
     ControllerKind::from_name(name.trim()).ok_or_else(|| {
         let names: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
@@ -208,8 +222,8 @@ fn cmd_run(a: &RunArgs) -> anyhow::Result<ExitCode> {
     if !a.no_plots {
         figures::run_figure(&out.join("figure"), &o, None)?;
     }
-    print!("{}", summary_table(&o.summary));
-    println!("wrote {}", out.display());
+    say(&summary_table(&o.summary));
+    say(&format!("wrote {}\n", out.display()));
     Ok(ExitCode::SUCCESS)
 }
 
@@ -247,16 +261,16 @@ fn cmd_compare(a: &CompareArgs) -> anyhow::Result<ExitCode> {
     )
     .with_context(|| format!("writing {}", out.join("comparison.json").display()))?;
     figures::overlay_figure(&out.join("overlay"), &outcomes)?;
-    print!("{}", table.text);
+    say(&table.text);
     for o in &outcomes {
         if let Some(e) = &o.error {
-            eprintln!(
-                "warning: {} failed: {e} (partial results kept)",
+            warn(&format!(
+                "{} failed: {e} (partial results kept)",
                 o.summary.controller
-            );
+            ));
         }
     }
-    println!("wrote {}", out.display());
+    say(&format!("wrote {}\n", out.display()));
     if outcomes.iter().any(|o| o.error.is_some()) {
         bail!("{}: at least one run failed", scenario.path.display());
     }
@@ -320,16 +334,16 @@ fn cmd_paper(a: &PaperArgs) -> anyhow::Result<ExitCode> {
     fs::write(&md, &rep.markdown).with_context(|| format!("writing {}", md.display()))?;
     let html = a.out.join("report.html");
     fs::write(&html, &rep.html).with_context(|| format!("writing {}", html.display()))?;
-    print!("{}", rep.text);
+    say(&rep.text);
     for t in &tests {
         if let Some(e) = &t.real.error {
-            eprintln!(
-                "warning: {}: run failed: {e} (partial results kept)",
+            warn(&format!(
+                "{}: run failed: {e} (partial results kept)",
                 t.stem
-            );
+            ));
         }
     }
-    println!("wrote {} and {}", md.display(), html.display());
+    say(&format!("wrote {} and {}\n", md.display(), html.display()));
     if tests.iter().any(|t| t.real.error.is_some()) {
         bail!("at least one of the paper's runs failed");
     }

@@ -256,19 +256,11 @@ pub(crate) fn config(
                 true
             }
             ControllerConfig::Oracle(x) => 'k: {
-                let b = BAR_TO_PA;
                 match key {
                     "cutout_speed_mps" => num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0),
                     "peak_slip_fraction" => num!(p, key, v, x.peak_slip_fraction, 0.0, 2.0),
                     "min_slip_ref" => num!(p, key, v, x.min_slip_ref, 0.0, 1.0),
                     "max_slip_ref" => num!(p, key, v, x.max_slip_ref, 0.0, 1.0),
-                    "kp_bar" => num_scaled!(p, key, v, x.kp_pa, 0.0, 1e6, b),
-                    "ki_bar_per_s" => num_scaled!(p, key, v, x.ki_pa_per_s, 0.0, 1e8, b),
-                    "feedforward" => {
-                        if let Some(f) = boolean(p, key, v) {
-                            x.feedforward = f;
-                        }
-                    }
                     _ => break 'k false,
                 }
                 true

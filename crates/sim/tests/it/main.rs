@@ -1,0 +1,9 @@
+//! Integration tests of absbench-sim (one test binary for the crate).
+
+mod determinism;
+mod no_alloc;
+mod partial;
+mod physics;
+mod scenario_errors;
+mod shipped;
+mod util;
