@@ -31,12 +31,12 @@ pub struct BoschParams {
     pub slip_threshold: f64,
     /// Pressure build rate (phase +A), Pa/s. Default 1500 bar/s.
     pub build_rate_pa_per_s: f64,
-    /// Pressure dump rate, Pa/s. Default 2000 bar/s.
+    /// Pressure dump rate, Pa/s. Default 1500 bar/s.
     pub dump_rate_pa_per_s: f64,
-    /// Stepped re-application: size of one pressure step, Pa. Default 4 bar.
+    /// Stepped re-application: size of one pressure step, Pa. Default 5 bar.
     pub step_pa: f64,
     /// Stepped re-application: samples between steps (≥ 1; the pressure holds in between).
-    /// Default 3 (4 bar every 30 ms).
+    /// Default 2 (5 bar every 20 ms).
     pub step_interval_samples: u32,
     /// Below this estimated belt speed the driver's demand passes straight through, m/s.
     /// Default 3 m/s.
@@ -54,9 +54,9 @@ impl Default for BoschParams {
             high_accel_threshold_mps2: 40.0,
             slip_threshold: 0.15,
             build_rate_pa_per_s: 1500.0 * BAR_TO_PA,
-            dump_rate_pa_per_s: 2000.0 * BAR_TO_PA,
-            step_pa: 4.0 * BAR_TO_PA,
-            step_interval_samples: 3,
+            dump_rate_pa_per_s: 1500.0 * BAR_TO_PA,
+            step_pa: 5.0 * BAR_TO_PA,
+            step_interval_samples: 2,
             cutout_speed_mps: 3.0,
         }
     }
@@ -154,10 +154,16 @@ impl BoschPhase {
 /// |---|---|---|
 /// | 1 build | driver's demand | a_w < −a → 2 |
 /// | 2 hold | held | ŝ > λ1 → 3; a_w > −a → 6 |
-/// | 3 dump | −dump rate | a_w > −a → 4 |
-/// | 4 hold | held | a_w > +A → 5; a_w < +a → 6 |
+/// | 3 dump | −dump rate | a_w > −a and (ŝ < λ1 or a_w > +a) → 4 |
+/// | 4 hold | held | a_w > +A → 5; a_w < +a → 3 if ŝ > λ1, else 6 |
 /// | 5 build | +build rate | a_w < +A → 4 |
-/// | 6 stepped | +step every n samples | a_w < −a → 3; reaches the demand → 1 |
+/// | 6 stepped | +step every n samples | ŝ > λ1 → 3; a_w < −a → 2; reaches the demand → 1 |
+///
+/// Two departures from the textbook cycle, both needed on this bench and both documented in the
+/// README: the dump continues while a wheel that is not re-accelerating is still beyond λ1 (a
+/// locked wheel has a_w = 0, which would otherwise end the dump at once, e.g. on ice), and −a
+/// during stepped re-application leads to a hold (phase 2), not straight to a dump: here the
+/// wheel decelerates beyond −a at every pressure step, long before the peak of the curve.
 ///
 /// Below the cut-out speed the demand passes through. An invalid wheel speed holds the command.
 /// The current phase is available from [`Bosch::phase`]; the signals carry µ̂, v̂, ŝ and the slip
@@ -220,15 +226,20 @@ impl Bosch {
         let p = &self.params;
         let below_minus_a = accel_mps2 < -p.decel_threshold_mps2;
         use BoschPhase as B;
+        let beyond_slip = slip > p.slip_threshold;
         self.phase = match self.phase {
             B::Build if below_minus_a => B::HoldDecel,
-            B::HoldDecel if slip > p.slip_threshold => B::Dump,
+            B::HoldDecel if beyond_slip => B::Dump,
             B::HoldDecel if !below_minus_a => B::Stepped,
-            B::Dump if !below_minus_a => B::HoldAccel,
+            B::Dump if !below_minus_a && (!beyond_slip || accel_mps2 > p.accel_threshold_mps2) => {
+                B::HoldAccel
+            }
             B::HoldAccel if accel_mps2 > p.high_accel_threshold_mps2 => B::BuildHigh,
+            B::HoldAccel if accel_mps2 < p.accel_threshold_mps2 && beyond_slip => B::Dump,
             B::HoldAccel if accel_mps2 < p.accel_threshold_mps2 => B::Stepped,
             B::BuildHigh if accel_mps2 < p.high_accel_threshold_mps2 => B::HoldAccel,
-            B::Stepped if below_minus_a => B::Dump,
+            B::Stepped if beyond_slip => B::Dump,
+            B::Stepped if below_minus_a => B::HoldDecel,
             B::Stepped if held_pa >= ceiling => B::Build,
             other => other,
         };

@@ -28,11 +28,13 @@ pub struct OracleParams {
     /// Upper clamp of the slip target (monotone curves such as ice report s* at the end of the
     /// curve). Default 0.3.
     pub max_slip_ref: f64,
-    /// Proportional gain, Pa per unit slip error. Default 200 bar = 2e7 Pa.
+    /// Proportional gain at µ* = 1, Pa per unit slip error; the gain used is µ*·`kp_pa` (see
+    /// [`Oracle`]). Default 180 bar = 1.8e7 Pa (three times the balance pressure at µ* = 1).
     pub kp_pa: f64,
-    /// Integral gain, Pa/s per unit slip error. Default 2000 bar/s = 2e8 Pa/s.
+    /// Integral gain at µ* = 1, Pa/s per unit slip error; scaled by µ* like `kp_pa`.
+    /// Default 1800 bar/s = 1.8e8 Pa/s.
     pub ki_pa_per_s: f64,
-    /// Add the feedforward µ*·Fz·re/KB (the pressure that balances the peak friction torque).
+    /// Add the feedforward P* = µ*·Fz·re/KB (the pressure that balances the peak friction torque).
     /// Default `true`.
     pub feedforward: bool,
     /// Below this true belt speed the driver's demand passes straight through, m/s. Default 3 m/s.
@@ -47,8 +49,8 @@ impl Default for OracleParams {
             peak_slip_fraction: 1.0,
             min_slip_ref: 0.02,
             max_slip_ref: 0.3,
-            kp_pa: 200.0 * BAR_TO_PA,
-            ki_pa_per_s: 2000.0 * BAR_TO_PA,
+            kp_pa: 180.0 * BAR_TO_PA,
+            ki_pa_per_s: 1800.0 * BAR_TO_PA,
             feedforward: true,
             cutout_speed_mps: 3.0,
         }
@@ -104,9 +106,17 @@ impl OracleParams {
 }
 
 /// The reference controller: it sees [`Measurement::truth`] (true belt speed, true wheel speed,
-/// the current surface's s* and µ*) and tracks s* on the true slip with a PI plus the feedforward
-/// `µ*·Fz·re/KB`, clipped to [0, min(driver demand, max pressure)]; conditional-integration
-/// anti-windup. It marks what the bench allows physically, for comparing the other controllers.
+/// the current surface's s* and µ*) and tracks s* on the true slip with the feedforward
+/// `P* = µ*·Fz·re/KB` (the pressure whose torque balances the peak friction torque) plus a PI whose
+/// gains are scheduled with µ*:
+///
+/// ```text
+/// P = P* + µ*·(kp·e + I),   I += ki·e·tm,   e = s_target − s_true
+/// ```
+///
+/// clipped to [0, min(driver demand, max pressure)], with conditional-integration anti-windup.
+/// Scaling by µ* gives the same relative authority on ice (P* ≈ 3 bar) as on dry asphalt
+/// (P* ≈ 70 bar); fixed gains either lock the wheel on ice or crawl on dry. It marks what the bench allows physically, for comparing the other controllers.
 ///
 /// Without truth (or with a non-finite one) it passes the driver's demand and sets
 /// [`TRUTH_MISSING`].
@@ -198,20 +208,21 @@ impl Controller for Oracle {
         let command = if truth.belt_speed_mps < p.cutout_speed_mps {
             ceiling
         } else {
-            let feedforward = if p.feedforward {
-                p.model.balance_pressure_pa(truth.peak_mu.max(0.0))
+            let peak_mu = truth.peak_mu.max(0.0);
+            let feedforward_pa = if p.feedforward {
+                p.model.balance_pressure_pa(peak_mu)
             } else {
                 0.0
             };
-            let unsat = feedforward + p.kp_pa * error + self.integral_pa;
+            let unsat = feedforward_pa + peak_mu * (p.kp_pa * error + self.integral_pa);
             let saturated = (unsat >= ceiling && error > 0.0) || (unsat <= 0.0 && error < 0.0);
             if !saturated {
-                self.integral_pa += p.ki_pa_per_s * error * input.dt_s;
                 // Keep the integrator within what the actuator can use.
                 let limit = p.model.max_pressure_pa;
-                self.integral_pa = self.integral_pa.clamp(-limit, limit);
+                self.integral_pa =
+                    (self.integral_pa + p.ki_pa_per_s * error * input.dt_s).clamp(-limit, limit);
             }
-            (feedforward + p.kp_pa * error + self.integral_pa).clamp(0.0, ceiling)
+            (feedforward_pa + peak_mu * (p.kp_pa * error + self.integral_pa)).clamp(0.0, ceiling)
         };
         *signals = Signals {
             belt_speed_est_mps: truth.belt_speed_mps,
