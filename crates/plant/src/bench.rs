@@ -276,33 +276,35 @@ impl Bench {
     /// Advances one plant step `dt_s` with the pressure command held over it. No allocation, no
     /// panic; a NaN command counts as 0, the actuator clips the rest to [0, p_max].
     pub fn step(&mut self, pressure_command_pa: f64) -> StepOutcome {
-        let p = self.cfg.params;
-        let dt = p.dt_s;
-        let s0 = self.state;
+        let dt = self.cfg.params.dt_s;
         let pb = self.actuator.step(pressure_command_pa);
-        let tb = p.brake_gain_nm_per_pa * s0.pad_friction * pb;
-        let fz = s0.normal_load_n;
-        let at = SurfacePoint {
-            index: s0.segment,
-            weight: s0.surface_weight,
+        let st = &self.state;
+        let (v0, w0, angle0) = (st.belt_speed_mps, st.wheel_omega_rad_s, st.wheel_angle_rad);
+        let tb = self.cfg.params.brake_gain_nm_per_pa * st.pad_friction * pb;
+        let fz = st.normal_load_n;
+        let (v1, w1) = match self.cfg.params.integrator {
+            Integrator::SemiImplicitEuler => self.semi_implicit_euler(v0, w0, fz, tb),
+            Integrator::Rk4 => {
+                let at = SurfacePoint {
+                    index: st.segment,
+                    weight: st.surface_weight,
+                };
+                self.rk4(v0, w0, at, fz, tb)
+            }
         };
-        let (v1, w1) = match p.integrator {
-            Integrator::SemiImplicitEuler => self.semi_implicit_euler(&s0, fz, tb),
-            Integrator::Rk4 => self.rk4(&s0, at, fz, tb),
-        };
-        let t0 = self.t_s();
-        let angle1 = s0.wheel_angle_rad + 0.5 * dt * (s0.wheel_omega_rad_s + w1);
-        self.sensors.on_step(t0, dt, s0.wheel_angle_rad, angle1);
+        let angle1 = angle0 + 0.5 * dt * (w0 + w1);
+        let t0 = self.tick as f64 * dt;
+        self.sensors.on_step(t0, dt, angle0, angle1);
         self.tick += 1;
         let st = &mut self.state;
-        st.belt_distance_m += 0.5 * dt * (s0.belt_speed_mps + v1);
+        st.belt_distance_m += 0.5 * dt * (v0 + v1);
         st.belt_speed_mps = v1;
         st.wheel_omega_rad_s = w1;
         st.wheel_angle_rad = angle1;
         st.commanded_pressure_pa = pressure_command_pa;
         st.caliper_pressure_pa = pb;
-        st.wheel_locked = w1 == 0.0 && s0.belt_speed_mps > 0.0;
-        let t1 = self.t_s();
+        st.wheel_locked = w1 == 0.0 && v0 > 0.0;
+        let t1 = self.tick as f64 * dt;
         self.update_derived(t1);
         if self.is_stopped() {
             StepOutcome::Stopped
@@ -332,29 +334,28 @@ impl Bench {
     }
 
     /// Linearly implicit Euler on ω (through dFx/dω = −Fz·re·µ'(s)/v), explicit Euler on v.
-    fn semi_implicit_euler(&self, s0: &BenchState, fz: f64, tb: f64) -> (f64, f64) {
+    fn semi_implicit_euler(&self, v0: f64, w0: f64, fz: f64, tb: f64) -> (f64, f64) {
         let p = &self.cfg.params;
         let dt = p.dt_s;
         let re = p.rolling_radius_m;
-        let fx = s0.mu * fz;
+        let fx = self.state.mu * fz;
         let tire_torque = fx * re;
-        let w0 = s0.wheel_omega_rad_s;
         let w1 = if w0 <= 0.0 && tire_torque <= tb {
             // Static friction of the brake holds the locked wheel.
             0.0
         } else {
             let f = (tire_torque - tb) / p.wheel_inertia_kg_m2;
             let k = fz * re * re * self.mu_slope
-                / (p.wheel_inertia_kg_m2 * s0.belt_speed_mps.max(SLIP_SPEED_FLOOR_MPS));
+                / (p.wheel_inertia_kg_m2 * v0.max(SLIP_SPEED_FLOOR_MPS));
             (w0 + dt * f / (1.0 + dt * k.max(0.0))).max(0.0)
         };
-        let v1 = (s0.belt_speed_mps - dt * self.belt_gain_m_per_kg * fx).max(0.0);
+        let v1 = (v0 - dt * self.belt_gain_m_per_kg * fx).max(0.0);
         (v1, w1)
     }
 
     /// Classic RK4 on (v, ω) with the surface, load, pad factor and pressure frozen over the step;
     /// sub-stepped at low speed to stay inside RK4's stability region.
-    fn rk4(&self, s0: &BenchState, at: SurfacePoint, fz: f64, tb: f64) -> (f64, f64) {
+    fn rk4(&self, v0: f64, w0: f64, at: SurfacePoint, fz: f64, tb: f64) -> (f64, f64) {
         let p = &self.cfg.params;
         let re = p.rolling_radius_m;
         let iw = p.wheel_inertia_kg_m2;
@@ -372,13 +373,12 @@ impl Bench {
             };
             (-gain * fx, dw)
         };
-        let v0 = s0.belt_speed_mps;
         let lambda = fz * re * re * surface.max_slope() / (iw * v0.max(SLIP_SPEED_FLOOR_MPS));
         let n = (p.dt_s * lambda / RK4_STABLE_LAMBDA_H)
             .ceil()
             .clamp(1.0, RK4_MAX_SUBSTEPS);
         let h = p.dt_s / n;
-        let (mut v, mut w) = (v0, s0.wheel_omega_rad_s);
+        let (mut v, mut w) = (v0, w0);
         for _ in 0..n as u32 {
             let (a1, b1) = deriv(v, w);
             let (a2, b2) = deriv(v + 0.5 * h * a1, w + 0.5 * h * b1);

@@ -140,7 +140,10 @@ impl Actuator {
         } else {
             let out = self.delay[self.head];
             self.delay[self.head] = cmd;
-            self.head = (self.head + 1) % self.delay.len();
+            self.head += 1;
+            if self.head == self.delay.len() {
+                self.head = 0;
+            }
             out
         };
         let change =

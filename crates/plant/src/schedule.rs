@@ -106,6 +106,9 @@ impl Schedule {
     #[must_use]
     pub fn at(&self, t_s: f64) -> f64 {
         let n = self.times_s.len();
+        if n == 1 {
+            return self.values[0];
+        }
         // Number of points with t_i <= t_s.
         let k = self.times_s.partition_point(|&t| t <= t_s);
         if k == 0 {

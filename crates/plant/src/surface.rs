@@ -254,6 +254,12 @@ impl SurfaceSchedule {
     /// The segment and blend weight at time `t_s` and belt distance `distance_m`. No allocation.
     #[must_use]
     pub fn locate(&self, t_s: f64, distance_m: f64) -> SurfacePoint {
+        if self.starts.len() == 1 {
+            return SurfacePoint {
+                index: 0,
+                weight: 1.0,
+            };
+        }
         let x = if self.by_distance { distance_m } else { t_s };
         let index = self.starts.partition_point(|&s| s <= x).saturating_sub(1);
         let seg = &self.segments[index];

@@ -233,9 +233,13 @@ fn same_config_same_bits() {
         let mut b = Bench::new(c).unwrap();
         let mut out = Vec::new();
         for k in 0..20_000u64 {
-            let cmd = if (k / 700) % 2 == 0 { 8.0e6 } else { 1.0e6 };
+            let cmd = if (k / 700).is_multiple_of(2) {
+                8.0e6
+            } else {
+                1.0e6
+            };
             b.step(cmd);
-            if k % 100 == 0 {
+            if k.is_multiple_of(100) {
                 let m = b.measure(cmd);
                 let s = b.state();
                 out.extend([

@@ -99,9 +99,13 @@ fn step_and_measure_do_not_allocate() {
         let mut sink = 0.0;
         let n = allocations_in(|| {
             for k in 0..10_000u64 {
-                let cmd = if (k / 500) % 2 == 0 { 9.0e6 } else { 2.0e6 };
+                let cmd = if (k / 500).is_multiple_of(2) {
+                    9.0e6
+                } else {
+                    2.0e6
+                };
                 b.step(cmd);
-                if k % 100 == 0 {
+                if k.is_multiple_of(100) {
                     let m = b.measure(cmd);
                     sink += m.wheel_omega_rad_s + m.brake_pressure_pa + b.truth().peak_mu;
                 }
