@@ -1,6 +1,9 @@
 //! A full 10-s closed-loop run: plant at 1e-4 s, the paper's controller every 10 ms, trace recorded
 //! at 1 kHz. Target ≤ 5 ms per run (2000× real time) on one core.
 
+// `criterion_group!` generates an undocumented `pub fn`.
+#![allow(missing_docs)]
+
 use std::hint::black_box;
 use std::path::Path;
 
