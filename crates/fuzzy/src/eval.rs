@@ -104,6 +104,63 @@ pub(crate) fn validate(p: &FisParts) -> Result<(), String> {
 
 /// No slot (a 0 consequent).
 const NONE: u32 = u32::MAX;
+/// Antecedent flag: the term is negated.
+const NEG: u32 = 1 << 31;
+
+/// The degree an antecedent code refers to (complemented when negated).
+#[inline(always)]
+fn degree(code: u32, deg: &[f64]) -> f64 {
+    let d = deg[(code & !NEG) as usize];
+    if code & NEG != 0 { 1.0 - d } else { d }
+}
+
+/// AND over a rule's antecedents (don't-cares are absent: the identity, 1).
+#[inline(always)]
+fn and_fold(m: AndMethod, codes: &[u32], deg: &[f64]) -> f64 {
+    let mut acc = 1.0f64;
+    match m {
+        AndMethod::Min => {
+            for &c in codes {
+                let d = degree(c, deg);
+                if d < acc {
+                    acc = d;
+                }
+                if acc == 0.0 {
+                    break;
+                }
+            }
+        }
+        AndMethod::Prod => {
+            for &c in codes {
+                acc *= degree(c, deg);
+                if acc == 0.0 {
+                    break;
+                }
+            }
+        }
+    }
+    acc
+}
+
+/// OR over a rule's antecedents (don't-cares are absent: the identity, 0).
+#[inline(always)]
+fn or_fold(m: OrMethod, codes: &[u32], deg: &[f64]) -> f64 {
+    let mut acc = 0.0f64;
+    for &c in codes {
+        let d = degree(c, deg);
+        acc = match m {
+            OrMethod::Max => {
+                if d > acc {
+                    d
+                } else {
+                    acc
+                }
+            }
+            OrMethod::Probor => acc + d - acc * d,
+        };
+    }
+    acc
+}
 
 /// One Mamdani output, precompiled.
 #[derive(Debug, Clone)]
@@ -127,10 +184,18 @@ struct OutPlan {
 pub(crate) struct Plan {
     /// Per input-term degree, the input it reads.
     deg_input: Vec<u32>,
-    /// Flattened antecedents: (degree index, negated).
-    ant: Vec<(u32, bool)>,
+    /// Flattened antecedents: degree index, with [`NEG`] set for a negated term.
+    ant: Vec<u32>,
     /// `ant[ant_start[r]..ant_start[r+1]]` belongs to rule r.
     ant_start: Vec<u32>,
+    /// AND rules grouped by a key antecedent (a non-negated term): the rules keyed on degree `d`
+    /// are `keyed[key_start[d]..key_start[d + 1]]`. When that degree is 0 the rule cannot fire
+    /// (min or product with 0), so only the groups of non-zero degrees are visited.
+    key_start: Vec<u32>,
+    /// See `key_start`.
+    keyed: Vec<u32>,
+    /// Rules that have no key (OR rules, AND rules without a plain antecedent): always evaluated.
+    unkeyed: Vec<u32>,
     /// Rule connections.
     conn: Vec<Connection>,
     /// Rule weights.
@@ -207,10 +272,37 @@ impl Plan {
         for r in &p.rules {
             for (j, &t) in r.antecedents.iter().enumerate() {
                 if t != 0 {
-                    ant.push(((in_off[j] + t.unsigned_abs() as usize - 1) as u32, t < 0));
+                    let i = (in_off[j] + t.unsigned_abs() as usize - 1) as u32;
+                    ant.push(if t < 0 { i | NEG } else { i });
                 }
             }
             ant_start.push(ant.len() as u32);
+        }
+        // Key each AND rule on its plain antecedent with the most sibling terms (most selective).
+        let n_deg = deg_input.len();
+        let mut groups: Vec<Vec<u32>> = vec![Vec::new(); n_deg];
+        let mut unkeyed = Vec::new();
+        for (r, rule) in p.rules.iter().enumerate() {
+            let key = if rule.connection == Connection::And {
+                rule.antecedents
+                    .iter()
+                    .enumerate()
+                    .filter(|&(_, &t)| t > 0)
+                    .max_by_key(|&(j, _)| p.inputs[j].terms.len())
+                    .map(|(j, &t)| in_off[j] + t as usize - 1)
+            } else {
+                None
+            };
+            match key {
+                Some(d) => groups[d].push(r as u32),
+                None => unkeyed.push(r as u32),
+            }
+        }
+        let mut key_start = vec![0u32];
+        let mut keyed = Vec::new();
+        for g in groups {
+            keyed.extend(g);
+            key_start.push(keyed.len() as u32);
         }
         let mamdani = p.kind == FisType::Mamdani;
         let mut outs = Vec::new();
@@ -268,6 +360,9 @@ impl Plan {
             deg_input,
             ant,
             ant_start,
+            key_start,
+            keyed,
+            unkeyed,
             conn: p.rules.iter().map(|r| r.connection).collect(),
             weight: p.rules.iter().map(|r| r.weight).collect(),
             cons,
@@ -312,52 +407,54 @@ impl Plan {
                 d += 1;
             }
         }
-        // 2. Firing strengths.
-        for r in 0..self.weight.len() {
-            let ants = &self.ant[self.ant_start[r] as usize..self.ant_start[r + 1] as usize];
-            let acc = match self.conn[r] {
-                Connection::And => {
-                    let mut acc = 1.0f64;
-                    for &(i, neg) in ants {
-                        let m = s.degrees[i as usize];
-                        let m = if neg { 1.0 - m } else { m };
-                        acc = match p.and_method {
-                            AndMethod::Min => {
-                                if m < acc {
-                                    m
-                                } else {
-                                    acc
-                                }
-                            }
-                            AndMethod::Prod => acc * m,
-                        };
-                    }
-                    acc
+        // 2. Firing strengths (and, with max aggregation, the strength of every consequent).
+        let fast = p.kind == FisType::Mamdani && self.max_agg_fast;
+        if fast {
+            s.strength.fill(0.0);
+        }
+        s.firing.fill(0.0);
+        let deg = &s.degrees[..];
+        for (d, &m) in deg.iter().enumerate() {
+            if m != 0.0 {
+                let group = &self.keyed[self.key_start[d] as usize..self.key_start[d + 1] as usize];
+                for &r in group {
+                    self.fire(p, r as usize, deg, fast, &mut s.firing, &mut s.strength);
                 }
-                Connection::Or => {
-                    let mut acc = 0.0f64;
-                    for &(i, neg) in ants {
-                        let m = s.degrees[i as usize];
-                        let m = if neg { 1.0 - m } else { m };
-                        acc = match p.or_method {
-                            OrMethod::Max => {
-                                if m > acc {
-                                    m
-                                } else {
-                                    acc
-                                }
-                            }
-                            OrMethod::Probor => acc + m - acc * m,
-                        };
-                    }
-                    acc
-                }
-            };
-            s.firing[r] = self.weight[r] * acc;
+            }
+        }
+        for &r in &self.unkeyed {
+            self.fire(p, r as usize, deg, fast, &mut s.firing, &mut s.strength);
         }
         match p.kind {
             FisType::Mamdani => self.mamdani(p, s, outputs),
             FisType::Sugeno => self.sugeno(p, inputs, s, outputs),
+        }
+    }
+
+    /// Evaluates rule `r`: its firing strength, and (fast path) the consequent strengths.
+    #[inline(always)]
+    fn fire(
+        &self,
+        p: &FisParts,
+        r: usize,
+        deg: &[f64],
+        fast: bool,
+        firing: &mut [f64],
+        strength: &mut [f64],
+    ) {
+        let codes = &self.ant[self.ant_start[r] as usize..self.ant_start[r + 1] as usize];
+        let acc = match self.conn[r] {
+            Connection::And => and_fold(p.and_method, codes, deg),
+            Connection::Or => or_fold(p.or_method, codes, deg),
+        };
+        let w = self.weight[r] * acc;
+        firing[r] = w;
+        if fast && w > 0.0 {
+            for &c in &self.cons[r * self.n_out..(r + 1) * self.n_out] {
+                if c != NONE && w > strength[c as usize] {
+                    strength[c as usize] = w;
+                }
+            }
         }
     }
 
@@ -387,19 +484,6 @@ impl Plan {
     fn mamdani(&self, p: &FisParts, s: &mut Scratch, outputs: &mut [f64]) {
         let n = self.points;
         let prod_imp = p.imp_method == ImpMethod::Prod;
-        if self.max_agg_fast {
-            s.strength.fill(0.0);
-            for (r, &w) in s.firing.iter().enumerate() {
-                if w == 0.0 {
-                    continue;
-                }
-                for &c in &self.cons[r * self.n_out..(r + 1) * self.n_out] {
-                    if c != NONE && w > s.strength[c as usize] {
-                        s.strength[c as usize] = w;
-                    }
-                }
-            }
-        }
         for (jo, (o, y)) in self.outs.iter().zip(outputs.iter_mut()).enumerate() {
             // Union of the supports of the sets that take part.
             let mut lo = usize::MAX;

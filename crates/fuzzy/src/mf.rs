@@ -314,19 +314,30 @@ impl MembershipFn {
         matches!(self, Self::Constant { .. } | Self::Linear { .. })
     }
 
-    /// The membership degree of `x` (in `[0, 1]` for the shapes).
+    /// The membership degree of `x` (in `[0, 1]` for the shapes; `NaN` for a `NaN` input; the
+    /// limit for `±∞`).
     ///
     /// For [`MembershipFn::Constant`] this is the constant and for [`MembershipFn::Linear`] it is
     /// `NaN` (a linear output needs every input: use [`MembershipFn::sugeno_value`]).
     #[must_use]
     pub fn eval(&self, x: f64) -> f64 {
+        if x.is_nan() {
+            return f64::NAN;
+        }
         match *self {
             Self::Trimf { a, b, c } => {
+                if x < a || x > c {
+                    // The formula gives exactly 0 here; skip its two divisions.
+                    return 0.0;
+                }
                 // f64::min ignores a NaN operand, as Octave's and MATLAB's min do: the 0/0 of a
                 // shoulder at x = a = b gives 1.
                 0.0f64.max(1.0f64.min((x - a) / (b - a)).min((c - x) / (c - b)))
             }
             Self::Trapmf { a, b, c, d } => {
+                if x < a || x > d {
+                    return 0.0;
+                }
                 0.0f64.max(1.0f64.min((x - a) / (b - a)).min((d - x) / (d - c)))
             }
             Self::Gaussmf { sigma, c } => gauss(sigma, c, x),

@@ -290,9 +290,11 @@ fn variable(
     let mut terms: Vec<Option<(usize, Term)>> = (0..n).map(|_| None).collect();
     for e in &sec.entries {
         let k = e.key;
-        if k.len() > 2
-            && k[..2].eq_ignore_ascii_case("mf")
-            && k[2..].bytes().all(|b| b.is_ascii_digit())
+        let kb = k.as_bytes();
+        // Byte-wise: a key may hold any UTF-8 (fuzz regression: "M\u{feff}" used to panic).
+        if kb.len() > 2
+            && kb[..2].eq_ignore_ascii_case(b"mf")
+            && kb[2..].iter().all(u8::is_ascii_digit)
         {
             let idx: usize = k[2..].parse().unwrap_or(usize::MAX);
             if idx == 0 || idx > n {
@@ -717,6 +719,17 @@ MF1='poor':'gaussmf',[1.5 0]\r\nMF2='good':'gaussmf',[1.5 5]\r\nMF3='excellent':
 MF2='delicious':'trapmf',[7 9 10 10]\r\n\r\n[Output1]\r\nName='tip'\r\nRange=[0 30]\r\nNumMFs=3\r\n\
 MF1='cheap':'trimf',[0 5 10]\r\nMF2='average':'trimf',[10 15 20]\r\nMF3='generous':'trimf',[20 25 30]\r\n\r\n\
 [Rules]\r\n1 1, 1 (1) : 2\r\n2 0, 2 (1) : 1\r\n3 2, 3 (1) : 2\r\n";
+
+    /// Fuzz regression (crash-0f2db237): a multi-byte character inside the first two bytes of a
+    /// variable-section key panicked on a non-char-boundary slice.
+    #[test]
+    fn fuzz_regression_multibyte_key() {
+        let t = TIPPER.replace("MF2='good'", "M\u{feff}2='good'");
+        assert!(parse(&t).is_err());
+        // Unknown keys are ignored, whatever they hold.
+        let t = TIPPER.replace("Range=[0 10]", "\u{feff}é=1\r\nRange=[0 10]");
+        assert!(parse(&t).is_ok());
+    }
 
     #[test]
     fn parses_crlf_tipper() {
