@@ -2,6 +2,7 @@
 
 mod dynamics;
 mod no_alloc;
+mod properties;
 mod sensors;
 mod stopping;
 mod surfaces;
