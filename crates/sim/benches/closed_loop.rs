@@ -47,5 +47,35 @@ fn closed_loop(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, closed_loop);
+/// The same run with the pass-through controller and ideal sensors/brake, to split the cost between
+/// the plant, the sensors and the controller.
+fn closed_loop_parts(c: &mut Criterion) {
+    for (label, extra, kind) in [
+        ("closed_loop_10s_10khz_none", "", "none"),
+        (
+            "closed_loop_10s_10khz_none_ideal",
+            "[sensors]\nideal = true\n[brake]\nmodel = \"ideal\"\n",
+            "none",
+        ),
+    ] {
+        let text = SCENARIO
+            .replace("paper-fuzzy", kind)
+            .replace("[[surface]]\nfrom_s = 1.5\nroad = \"snow\"\n", "")
+            + extra
+            + "[demand]\nconstant_bar = 0.0\n";
+        let scenario = Scenario::parse(&text, Path::new("bench.toml")).expect("valid scenario");
+        let mut trace =
+            Trace::with_capacity(Runner::new(&scenario).expect("builds").trace_capacity());
+        c.bench_function(label, |b| {
+            b.iter(|| {
+                let mut runner = Runner::new(black_box(&scenario)).expect("builds");
+                trace.clear();
+                black_box(runner.run_into(&mut trace).expect("runs"));
+                black_box(trace.len())
+            });
+        });
+    }
+}
+
+criterion_group!(benches, closed_loop, closed_loop_parts);
 criterion_main!(benches);
