@@ -62,6 +62,18 @@ pub struct PaperFuzzyParams {
     pub freeze_slip: f64,
     /// Clamp of µ̂, `[0, mu_max]`. Default 1.5.
     pub mu_max: f64,
+    /// RLS freeze below this wheel speed ω·re, m/s (see
+    /// [`ObserverParams::freeze_wheel_speed_mps`]). Default 0.5 m/s.
+    pub freeze_wheel_speed_mps: f64,
+    /// Skip the RLS update on a held wheel-speed reading (see
+    /// [`ObserverParams::skip_stale_readings`]). Default `true`.
+    pub skip_stale_readings: bool,
+    /// Mean pressure over the interval in Y (see [`ObserverParams::pressure_average`]).
+    /// Default `true`.
+    pub pressure_average: bool,
+    /// Notches on the wheel-speed disc, 0 if unknown (see [`ObserverParams::wheel_notches`]).
+    /// Default 48.
+    pub wheel_notches: u32,
     /// Raise v̂ to ω·re when below it (see [`ObserverParams::wheel_speed_floor`]). Default `true`.
     pub wheel_speed_floor: bool,
     /// Second input of the road-type block. Default [`RoadInput::Slip`].
@@ -77,6 +89,14 @@ pub struct PaperFuzzyParams {
     /// 15 m/s² (≈ 1.5 g, more than any belt deceleration µ*·g the bench can give, so only a wheel
     /// running into lock decelerates this hard).
     pub engage_decel_mps2: f64,
+    /// Slip-rate limit ṡ_max, 1/s (0 = off). Not in the paper. The engaged command is capped at
+    /// `P̂ + ṡ_max·Iw·v̂/(re·KB)`, where P̂ = µ̂·Fz·re/KB is the pressure whose torque the
+    /// estimated friction balances (what the wheel can take): a pressure excess ΔP drives the slip
+    /// at ṡ = re·KB·ΔP/(Iw·v), so the cap bounds how fast the block can push the wheel towards
+    /// lock. At speed it never binds (≈ 77 bar of excess at 27 m/s with the default); at low
+    /// speed it stops the block's absolute "H" (≈ 80 bar) from locking a wheel on a low-µ surface
+    /// within one sample. Default 10 /s.
+    pub slip_rate_limit_per_s: f64,
     /// Slope variant only: the slope is recomputed only when |ŝ(t) − ŝ(t−1)| is at least this
     /// (otherwise the last slope is held), and it is clamped to the block's input range.
     /// Default 1e-3.
@@ -102,12 +122,17 @@ impl Default for PaperFuzzyParams {
             covariance_boost: obs.covariance_boost,
             freeze_slip: obs.freeze_slip,
             mu_max: obs.mu_max,
+            freeze_wheel_speed_mps: obs.freeze_wheel_speed_mps,
+            skip_stale_readings: obs.skip_stale_readings,
+            pressure_average: obs.pressure_average,
+            wheel_notches: obs.wheel_notches,
             wheel_speed_floor: obs.wheel_speed_floor,
             road_input: RoadInput::Slip,
             slip_ref_gain: 0.3,
             cutout_speed_mps: 3.0,
             engage_slip: 0.08,
             engage_decel_mps2: 15.0,
+            slip_rate_limit_per_s: 10.0,
             slope_min_slip_delta: 1e-3,
             road_fis: None,
             pressure_fis: None,
@@ -126,6 +151,10 @@ impl PaperFuzzyParams {
             covariance_boost: self.covariance_boost,
             freeze_slip: self.freeze_slip,
             mu_max: self.mu_max,
+            freeze_wheel_speed_mps: self.freeze_wheel_speed_mps,
+            skip_stale_readings: self.skip_stale_readings,
+            pressure_average: self.pressure_average,
+            wheel_notches: self.wheel_notches,
             wheel_speed_floor: self.wheel_speed_floor,
         }
     }
@@ -165,6 +194,7 @@ impl PaperFuzzyParams {
             "must be in [0, 1]",
         )?;
         check_positive(C, "engage_decel_mps2", self.engage_decel_mps2)?;
+        check_non_negative(C, "slip_rate_limit_per_s", self.slip_rate_limit_per_s)?;
         check_positive(C, "slope_min_slip_delta", self.slope_min_slip_delta)?;
         Ok(())
     }
@@ -384,7 +414,15 @@ impl Controller for PaperFuzzy {
         } else if !active {
             ceiling
         } else if block_pa.is_finite() {
-            block_pa.clamp(0.0, ceiling)
+            let m = &self.params.model;
+            let cap = if self.params.slip_rate_limit_per_s > 0.0 {
+                m.balance_pressure_pa(obs.mu)
+                    + self.params.slip_rate_limit_per_s * m.wheel_inertia_kg_m2 * obs.belt_speed_mps
+                        / (m.rolling_radius_m * m.brake_gain_nm_per_pa)
+            } else {
+                f64::INFINITY
+            };
+            block_pa.clamp(0.0, ceiling.min(cap))
         } else {
             fault_flags |= fault::ESTIMATE_RESET;
             self.state

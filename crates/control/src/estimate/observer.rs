@@ -6,7 +6,8 @@ use super::{BeltSpeedEstimator, Rls, RlsVariant};
 use crate::error::{ControlError, check_non_negative, check_positive, check_range};
 use crate::model::BenchModel;
 
-/// Settings of the [`Observer`]. The defaults are the paper's (eq. 5) plus the documented guards.
+/// Settings of the [`Observer`]. The defaults are the paper's (eq. 4–6) plus the documented
+/// guards, each of which can be switched off.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ObserverParams {
     /// Covariance update of the RLS. Default [`RlsVariant::Paper`].
@@ -22,8 +23,30 @@ pub struct ObserverParams {
     /// describes it (the wheel speed is clamped at 0, the brake torque is not balanced by ω̇).
     /// In (0, 1]. Default 0.9.
     pub freeze_slip: f64,
+    /// The RLS also freezes while the wheel's circumferential speed ω·re at either end of the
+    /// interval is below this, m/s (a stopped or locked wheel, also once v̂ has reached 0 and the
+    /// slip guard reads 0). Default 0.5 m/s.
+    pub freeze_wheel_speed_mps: f64,
     /// µ̂ is clamped to `[0, mu_max]` before it drives eq. 6 and the fuzzy blocks. Default 1.5.
     pub mu_max: f64,
+    /// If `true`, Y uses the mean of the pressures measured at the two ends of the interval,
+    /// (PB(t) + PB(t−1))/2: the mean brake torque over the interval whose speed change
+    /// ω(t) − ω(t−1) it balances. `false` uses PB(t) as printed in eq. 4, which with a pressure
+    /// that moves by tens of bar per sample misreads µ by ±0.1 or more. Default `true`.
+    pub pressure_average: bool,
+    /// If `true`, the RLS skips an interval in which the wheel-speed reading did not change
+    /// (bitwise equal to the previous one) or had not changed at its start. A notched-disc sensor
+    /// with period timing holds its reading until the next notch passes; a held reading says
+    /// nothing about ω̇, and taking it as ω̇ = 0 reads µ = PB·KB/(Fz·re) just when the wheel runs
+    /// into lock (the reading freezes as the wheel stops). Default `true`.
+    pub skip_stale_readings: bool,
+    /// Notches on the wheel-speed disc (0: unknown). With period timing no notch can have passed
+    /// while a reading is held, so the wheel turned less than one notch pitch 2π/N in that time:
+    /// the observer takes ω ≤ (2π/N)/t_held for the slip once the reading has been held for
+    /// t_held ≥ one sample and the held value itself would have moved the wheel by at least one
+    /// pitch in t_held (only below about two notches per sample, so that a steady reading from an
+    /// exact sensor is never mistaken for a stale one). Default 48 (the bench's disc).
+    pub wheel_notches: u32,
     /// If `true`, v̂ is raised to the wheel's circumferential speed ω·re whenever it falls below it
     /// (a braked wheel never runs faster than the belt). Not in the paper; it stops a µ̂ that is too
     /// high from dragging v̂ below the wheel. Default `true`.
@@ -38,7 +61,11 @@ impl Default for ObserverParams {
             initial_covariance: 10.0,
             covariance_boost: 1000.0,
             freeze_slip: 0.9,
+            freeze_wheel_speed_mps: 0.5,
             mu_max: 1.5,
+            pressure_average: true,
+            skip_stale_readings: true,
+            wheel_notches: 48,
             wheel_speed_floor: true,
         }
     }
@@ -70,6 +97,7 @@ impl ObserverParams {
             1.0,
             "must be in (0, 1]",
         )?;
+        check_non_negative(C, "freeze_wheel_speed_mps", self.freeze_wheel_speed_mps)?;
         check_positive(C, "mu_max", self.mu_max)?;
         Ok(())
     }
@@ -82,13 +110,15 @@ pub struct ObserverOutput {
     pub mu: f64,
     /// Belt-speed estimate v̂, m/s (≥ 0; 0 until the first valid wheel speed).
     pub belt_speed_mps: f64,
-    /// Slip estimate ŝ by eq. 1 (with the low-speed guard of [`conventions::slip`]); held at the
+    /// Slip estimate ŝ by eq. 1 (with the low-speed guard of [`conventions::slip`]), from the
+    /// wheel speed after the held-reading bound of [`ObserverParams::wheel_notches`]; held at the
     /// last value when the wheel speed is missing.
     pub slip: f64,
-    /// Measured wheel angular acceleration (ω(t) − ω(t−1))/tm, rad/s²; `NaN` when either sample
-    /// is missing.
+    /// Measured wheel angular acceleration (ω(t) − ω(t−1))/tm from the raw readings, rad/s²;
+    /// `NaN` when either sample is missing.
     pub wheel_accel_rad_s2: f64,
-    /// `true` when the RLS did not update this sample (freeze rule, or a missing input).
+    /// `true` when the RLS did not update this sample (freeze rule, stale reading or a missing
+    /// input).
     pub frozen: bool,
     /// `true` when the RLS state went non-finite and was reset this sample.
     pub reset: bool,
@@ -117,10 +147,16 @@ pub struct Observer {
     rolling_radius_m: f64,
     pressure_coeff: f64,
     regressor: f64,
+    notch_pitch_rad: f64,
     params: ObserverParams,
     rls: Rls,
     belt: BeltSpeedEstimator,
     prev_omega_rad_s: Option<f64>,
+    /// Whether the previous reading differed from the one before it (a notch had passed).
+    prev_fresh: bool,
+    /// How long the current reading has been held, s.
+    held_s: f64,
+    prev_pressure_pa: Option<f64>,
     prev_slip: f64,
     initialised: bool,
 }
@@ -133,6 +169,11 @@ impl Observer {
             rolling_radius_m: model.rolling_radius_m,
             pressure_coeff: model.brake_gain_nm_per_pa / model.wheel_inertia_kg_m2,
             regressor: model.regressor_rad_s2(),
+            notch_pitch_rad: if params.wheel_notches > 0 {
+                std::f64::consts::TAU / f64::from(params.wheel_notches)
+            } else {
+                0.0
+            },
             params: *params,
             rls: Rls::new(
                 params.rls,
@@ -142,6 +183,9 @@ impl Observer {
             ),
             belt: BeltSpeedEstimator::new(model),
             prev_omega_rad_s: None,
+            prev_fresh: true,
+            held_s: 0.0,
+            prev_pressure_pa: None,
             prev_slip: 0.0,
             initialised: false,
         }
@@ -152,6 +196,9 @@ impl Observer {
         self.rls.reset();
         self.belt.init(0.0);
         self.prev_omega_rad_s = None;
+        self.prev_fresh = true;
+        self.held_s = 0.0;
+        self.prev_pressure_pa = None;
         self.prev_slip = 0.0;
         self.initialised = false;
     }
@@ -178,6 +225,7 @@ impl Observer {
                 self.prev_omega_rad_s = Some(omega);
                 self.prev_slip = 0.0;
             }
+            self.prev_pressure_pa = pressure_pa;
             return ObserverOutput {
                 mu: self.mu(),
                 belt_speed_mps: self.belt.speed_mps(),
@@ -189,21 +237,33 @@ impl Observer {
             };
         }
 
-        // 1. RLS (eq. 4–5), unless the wheel is (nearly) locked at either end of the interval.
+        // 1. RLS (eq. 4–5), unless the wheel is (nearly) locked at either end of the interval
+        //    or the reading is stale.
         let mut frozen = true;
         let mut reset = false;
         let mut wheel_accel_rad_s2 = f64::NAN;
+        let mut fresh = true;
         if let (Some(omega), Some(prev)) = (omega_rad_s, self.prev_omega_rad_s) {
             wheel_accel_rad_s2 = (omega - prev) / dt_s;
+            fresh = omega.to_bits() != prev.to_bits();
+            let stale = self.params.skip_stale_readings && !(fresh && self.prev_fresh);
             let pre_slip = conventions::slip(self.belt.speed_mps(), omega, re);
-            let locked =
-                pre_slip > self.params.freeze_slip || self.prev_slip > self.params.freeze_slip;
-            if let (false, Some(p)) = (locked, pressure_pa) {
+            let slow = omega.min(prev) * re < self.params.freeze_wheel_speed_mps;
+            let locked = pre_slip > self.params.freeze_slip
+                || self.prev_slip > self.params.freeze_slip
+                || slow;
+            if let (false, false, Some(p)) = (locked, stale, pressure_pa) {
+                let p = match (self.params.pressure_average, self.prev_pressure_pa) {
+                    (true, Some(prev_p)) => 0.5 * (p + prev_p),
+                    _ => p,
+                };
                 let y = wheel_accel_rad_s2 + p * self.pressure_coeff;
                 reset = self.rls.update_checked(y, self.regressor);
                 frozen = false;
             }
         }
+        self.held_s = if fresh { 0.0 } else { self.held_s + dt_s };
+        self.prev_pressure_pa = pressure_pa;
         let mu = self.mu();
 
         // 2. Belt speed (eq. 6), TM = 0.
@@ -212,11 +272,13 @@ impl Observer {
             self.belt.raise_to(omega * re);
         }
 
-        // 3. Slip (eq. 1).
+        // 3. Slip (eq. 1), with the held-reading bound on ω.
         if let Some(omega) = omega_rad_s {
+            let omega = self.held_bound(omega, dt_s);
             self.prev_slip = conventions::slip(self.belt.speed_mps(), omega, re);
         }
         self.prev_omega_rad_s = omega_rad_s;
+        self.prev_fresh = fresh;
         ObserverOutput {
             mu,
             belt_speed_mps: self.belt.speed_mps(),
@@ -228,7 +290,74 @@ impl Observer {
         }
     }
 
+    /// The wheel speed to use for the slip: the reading, or the pitch over the holding time when
+    /// a held reading contradicts the absence of notches (see [`ObserverParams::wheel_notches`]).
+    fn held_bound(&self, omega_rad_s: f64, dt_s: f64) -> f64 {
+        let pitch = self.notch_pitch_rad;
+        let low_rate = omega_rad_s * dt_s < 2.0 * pitch;
+        if pitch > 0.0 && self.held_s > 0.0 && low_rate && omega_rad_s * self.held_s > pitch {
+            pitch / self.held_s
+        } else {
+            omega_rad_s
+        }
+    }
+
     fn mu(&self) -> f64 {
         self.rls.theta().clamp(0.0, self.params.mu_max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn held_reading_bounds_the_wheel_speed() {
+        let m = BenchModel::default();
+        let mut obs = Observer::new(&m, &ObserverParams::default());
+        let pitch = std::f64::consts::TAU / 48.0;
+        obs.update(Some(20.0), Some(0.0), 0.01);
+        obs.update(Some(19.0), Some(0.0), 0.01);
+        // 19 rad/s is below two notches per sample (26 rad/s); held for 10, 20, 30 ms.
+        for k in 1..=3 {
+            let out = obs.update(Some(19.0), Some(0.0), 0.01);
+            let omega = pitch / (0.01 * f64::from(k));
+            let expect = (out.belt_speed_mps - omega * m.rolling_radius_m) / out.belt_speed_mps;
+            approx::assert_abs_diff_eq!(out.slip, expect, epsilon = 1e-12);
+            assert!(out.frozen, "a held reading does not update the RLS");
+        }
+        // A fresh reading lifts the bound.
+        let out = obs.update(Some(18.0), Some(0.0), 0.01);
+        let expect = (out.belt_speed_mps - 18.0 * m.rolling_radius_m) / out.belt_speed_mps;
+        approx::assert_abs_diff_eq!(out.slip, expect, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn steady_fast_reading_is_not_taken_as_stale() {
+        let m = BenchModel::default();
+        let mut obs = Observer::new(&m, &ObserverParams::default());
+        for _ in 0..20 {
+            let out = obs.update(Some(90.0), Some(0.0), 0.01);
+            assert_eq!(out.slip, 0.0);
+        }
+    }
+
+    #[test]
+    fn pressure_average_uses_both_ends() {
+        // ω constant, pressure 0 then 40 bar: Y = (0 + 20 bar)·KB/Iw with the mean, 40 bar without.
+        let m = BenchModel::default();
+        let run = |avg: bool| {
+            let p = ObserverParams {
+                pressure_average: avg,
+                skip_stale_readings: false,
+                ..ObserverParams::default()
+            };
+            let mut obs = Observer::new(&m, &p);
+            obs.update(Some(90.0), Some(0.0), 0.01);
+            obs.update(Some(90.0), Some(40.0e5), 0.01).mu
+        };
+        let expect = |bar: f64| bar * 1.0e5 / m.balance_pressure_pa(1.0);
+        approx::assert_abs_diff_eq!(run(true), expect(20.0), epsilon = 1e-6);
+        approx::assert_abs_diff_eq!(run(false), expect(40.0), epsilon = 1e-6);
     }
 }
