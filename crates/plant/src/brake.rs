@@ -3,7 +3,9 @@
 use crate::error::{PlantError, non_negative, positive};
 
 /// Parameters of the proportional valve and hydraulics between the pressure command and the caliper.
-/// `Default` is MODEL.md §1 (10 ms dead time, 20 ms lag) with rate limits chosen for the design.
+/// `Default` is MODEL.md §1 (10 ms dead time, 20 ms lag). The rate limits are a design choice (MODEL.md
+/// gives none): 3000 bar/s up and 6000 bar/s down, so that with τ = 20 ms they bind only on steps
+/// larger than 60 bar (up) or 120 bar (down) and the MODEL.md lag dominates.
 ///
 /// # Model
 ///
@@ -16,9 +18,9 @@ pub struct HydraulicParams {
     pub dead_time_s: f64,
     /// First-order time constant τ, s (0: no lag). Default 0.020.
     pub time_constant_s: f64,
-    /// Largest pressure rise rate, Pa/s. Default 1.5e8 (1500 bar/s).
+    /// Largest pressure rise rate, Pa/s. Default 3e8 (3000 bar/s).
     pub rise_rate_pa_per_s: f64,
-    /// Largest pressure fall (dump) rate, Pa/s. Default 3e8 (3000 bar/s).
+    /// Largest pressure fall (dump) rate, Pa/s. Default 6e8 (6000 bar/s).
     pub fall_rate_pa_per_s: f64,
 }
 
@@ -27,8 +29,8 @@ impl Default for HydraulicParams {
         Self {
             dead_time_s: 0.010,
             time_constant_s: 0.020,
-            rise_rate_pa_per_s: 1.5e8,
-            fall_rate_pa_per_s: 3.0e8,
+            rise_rate_pa_per_s: 3.0e8,
+            fall_rate_pa_per_s: 6.0e8,
         }
     }
 }
@@ -202,14 +204,14 @@ mod tests {
         };
         let mut a = Actuator::new(&BrakeModel::Hydraulic(h), 1e7, DT);
         let p1 = a.step(1e9);
-        assert_relative_eq!(p1, 1.5e8 * DT, max_relative = 1e-12);
+        assert_relative_eq!(p1, 3e8 * DT, max_relative = 1e-12);
         for _ in 0..10_000 {
             let p = a.step(1e9);
             assert!((0.0..=1e7).contains(&p));
         }
         assert_eq!(a.pressure_pa(), 1e7);
         let p2 = a.step(0.0);
-        assert_relative_eq!(1e7 - p2, 3e8 * DT, max_relative = 1e-9);
+        assert_relative_eq!(1e7 - p2, 6e8 * DT, max_relative = 1e-9);
         for _ in 0..10_000 {
             assert!(a.step(-5.0) >= 0.0);
         }
