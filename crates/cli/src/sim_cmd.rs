@@ -101,6 +101,25 @@ fn parse_kind(name: &str) -> anyhow::Result<ControllerKind> {
     })
 }
 
+/// A scenario name made safe as one folder name.
+fn folder_name(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if s.is_empty() {
+        "scenario".to_owned()
+    } else {
+        s
+    }
+}
+
 fn create_dir(dir: &Path) -> anyhow::Result<()> {
     fs::create_dir_all(dir).with_context(|| format!("creating output folder {}", dir.display()))
 }
@@ -209,7 +228,7 @@ fn cmd_run(a: &RunArgs) -> anyhow::Result<ExitCode> {
     let out = a
         .out
         .clone()
-        .unwrap_or_else(|| Path::new("out").join(&scenario.name));
+        .unwrap_or_else(|| Path::new("out").join(folder_name(&scenario.name)));
     let o = simulate(&scenario);
     write_outputs(&out, &o)?;
     if let Some(e) = &o.error {
@@ -229,18 +248,19 @@ fn cmd_run(a: &RunArgs) -> anyhow::Result<ExitCode> {
 
 fn cmd_compare(a: &CompareArgs) -> anyhow::Result<ExitCode> {
     let scenario = Scenario::from_path(&a.scenario)?;
-    let kinds = a
-        .controllers
-        .iter()
-        .map(|k| parse_kind(k))
-        .collect::<anyhow::Result<Vec<_>>>()?;
+    let mut kinds: Vec<ControllerKind> = Vec::with_capacity(a.controllers.len());
+    for k in &a.controllers {
+        let kind = parse_kind(k)?;
+        if !kinds.contains(&kind) {
+            kinds.push(kind);
+        }
+    }
     if kinds.is_empty() {
         bail!("--controllers: give at least one controller");
     }
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("out").join(format!("{}-compare", scenario.name)));
+    let out = a.out.clone().unwrap_or_else(|| {
+        Path::new("out").join(format!("{}-compare", folder_name(&scenario.name)))
+    });
     create_dir(&out)?;
     let outcomes: Vec<Outcome> = kinds
         .par_iter()

@@ -359,7 +359,7 @@ pub fn summarize(
             .collect(),
         None => Vec::new(),
     };
-    let window_s: f64 = window.iter().map(|&k| interval(k)).sum();
+    let window_s: f64 = window.iter().map(|&k| interval(k)).fold(0.0, |a, b| a + b);
 
     let ratio_k = config.drum_radius_m * config.drum_radius_m / config.belt_inertia_kg_m2;
     let utilization = |pred: &dyn Fn(usize) -> bool| -> Option<f64> {
@@ -382,7 +382,7 @@ pub fn summarize(
     let wheel_lock_time_s: f64 = (0..n)
         .filter(|&k| slip[k] > config.lock_slip && v[k] > config.lock_min_speed_mps)
         .map(interval)
-        .sum();
+        .fold(0.0, |a, b| a + b);
 
     // Entry sample of each segment: the first sample on it.
     let n_seg = seg
@@ -494,7 +494,10 @@ pub fn summarize(
         mu_estimate_rmse: rmse(trace.get(Channel::MuEst), mu, &window),
         road_type_accuracy: accuracy(&mut window.iter().copied()),
         pressure_cycles_per_s: (window_s > 0.0).then(|| cycles as f64 / window_s),
-        fault_time_s: (0..n).filter(|&k| fault[k] != 0.0).map(interval).sum(),
+        fault_time_s: (0..n)
+            .filter(|&k| fault[k] != 0.0)
+            .map(interval)
+            .fold(0.0, |a, b| a + b),
     }
 }
 
@@ -594,6 +597,19 @@ mod tests {
         assert_eq!(RoadClass::of_road_type(0.45), RoadClass::Snow);
         assert_eq!(RoadClass::of_road_type(0.55), RoadClass::Wet);
         assert_eq!(RoadClass::of_road_type(0.70), RoadClass::Dry);
+    }
+
+    #[test]
+    fn no_lock_is_positive_zero() {
+        let g = absbench_core::units::G_MPS2;
+        let s = summarize(
+            &synthetic(20.0, 0.5 * g, 1.0, 0.1),
+            &MetricsConfig::default(),
+            "x",
+            "y",
+        );
+        assert!(s.wheel_lock_time_s == 0.0 && s.wheel_lock_time_s.is_sign_positive());
+        assert!(s.fault_time_s.is_sign_positive());
     }
 
     #[test]
