@@ -182,6 +182,17 @@ impl Bench {
     /// Everything [`BenchConfig::validate`] rejects.
     pub fn new(config: BenchConfig) -> Result<Bench, PlantError> {
         config.validate()?;
+        Ok(Self::build(config))
+    }
+
+    /// Returns to t = 0 with the same configuration, sensor seed included: the same commands then
+    /// give the same run, bit for bit. Allocates (it rebuilds the bench); not for the hot path.
+    pub fn reset(&mut self) {
+        *self = Self::build(self.cfg.clone());
+    }
+
+    /// Builds a bench from a validated configuration.
+    fn build(config: BenchConfig) -> Bench {
         let p = config.params;
         let v0 = config.initial_speed_mps;
         let omega0 = v0 / p.rolling_radius_m;
@@ -201,7 +212,7 @@ impl Bench {
             cfg: config,
         };
         bench.update_derived(0.0);
-        Ok(bench)
+        bench
     }
 
     /// The configuration the bench was built from.

@@ -255,3 +255,22 @@ fn same_config_same_bits() {
     };
     assert_eq!(run(), run());
 }
+
+#[test]
+fn reset_replays_the_same_run() {
+    let mut b = Bench::new(absbench_plant::BenchConfig::default()).unwrap();
+    let trace = |b: &mut Bench| {
+        (0..3000u64)
+            .map(|k| {
+                b.step(if k < 1500 { 9.0e6 } else { 2.0e6 });
+                let m = b.measure(0.0);
+                (m.wheel_omega_rad_s.to_bits(), m.brake_pressure_pa.to_bits())
+            })
+            .collect::<Vec<_>>()
+    };
+    let first = trace(&mut b);
+    b.reset();
+    assert_eq!(b.tick(), 0);
+    assert_eq!(b.state().belt_speed_mps, 27.2);
+    assert_eq!(trace(&mut b), first);
+}
