@@ -157,6 +157,7 @@ fn or_fold(m: OrMethod, codes: &[u32], deg: &[f64]) -> f64 {
                 }
             }
             OrMethod::Probor => acc + d - acc * d,
+            OrMethod::Sum => acc + d,
         };
     }
     acc

@@ -65,6 +65,8 @@ method_enum! {
         Max => "max",
         /// Probabilistic OR, `a + b − a·b`.
         Probor => "probor",
+        /// Plain sum `a + b` (not clamped; MATLAB's `sum` function as an OR method).
+        Sum => "sum",
     }
 }
 

@@ -202,6 +202,12 @@ impl MembershipFn {
             "linear" => num_inputs + 1,
             _ => return Err(MfError::Unknown(name.to_string())),
         };
+        // Old MATLAB files pad every parameter vector of a variable with zeros to a common
+        // length (e.g. `gbellmf [2 4 -4 0]`); MATLAB ignores the padding, and so do we.
+        let mut params = params;
+        while params.len() > want && params.last() == Some(&0.0) {
+            params = &params[..params.len() - 1];
+        }
         if params.len() != want {
             return Err(MfError::Invalid(format!(
                 "{lname} takes {want} parameter{}, got {}",

@@ -192,9 +192,16 @@ fn method<T>(
     key: &'static str,
     from: fn(&str) -> Option<T>,
     all: &[&str],
+    empty: Option<T>,
 ) -> Result<(T, usize), FisError> {
     let e = sys.require(key)?;
     let name = string_value(e)?;
+    if name.trim().is_empty()
+        && let Some(d) = empty
+    {
+        // Written by tools (fuzzylite) for settings a system does not use.
+        return Ok((d, e.line));
+    }
     from(name.trim())
         .map(|m| (m, e.line))
         .ok_or_else(|| FisError::UnknownMethod {
@@ -561,6 +568,7 @@ pub(crate) fn parse(text: &str) -> Result<FisParts, FisError> {
         "Type",
         FisType::from_name,
         &names(FisType::ALL, FisType::as_str),
+        None,
     )?;
     let ni = sys.require("NumInputs")?;
     let no = sys.require("NumOutputs")?;
@@ -571,30 +579,35 @@ pub(crate) fn parse(text: &str) -> Result<FisParts, FisError> {
         "AndMethod",
         AndMethod::from_name,
         &names(AndMethod::ALL, AndMethod::as_str),
+        Some(AndMethod::Min),
     )?;
     let (or_method, _) = method(
         sys,
         "OrMethod",
         OrMethod::from_name,
         &names(OrMethod::ALL, OrMethod::as_str),
+        Some(OrMethod::Max),
     )?;
     let (imp_method, _) = method(
         sys,
         "ImpMethod",
         ImpMethod::from_name,
         &names(ImpMethod::ALL, ImpMethod::as_str),
+        Some(ImpMethod::Min),
     )?;
     let (agg_method, _) = method(
         sys,
         "AggMethod",
         AggMethod::from_name,
         &names(AggMethod::ALL, AggMethod::as_str),
+        Some(AggMethod::Max),
     )?;
     let (defuzz_method, dline) = method(
         sys,
         "DefuzzMethod",
         DefuzzMethod::from_name,
         &names(DefuzzMethod::ALL, DefuzzMethod::as_str),
+        None,
     )?;
     if (kind == FisType::Mamdani) == defuzz_method.is_sugeno() {
         return Err(FisError::parse(
@@ -729,6 +742,37 @@ MF1='cheap':'trimf',[0 5 10]\r\nMF2='average':'trimf',[10 15 20]\r\nMF3='generou
         // Unknown keys are ignored, whatever they hold.
         let t = TIPPER.replace("Range=[0 10]", "\u{feff}é=1\r\nRange=[0 10]");
         assert!(parse(&t).is_ok());
+    }
+
+    /// Files written by other tools: empty method names (fuzzylite), zero-padded parameter
+    /// vectors and spaced `key = value` lines (old MATLAB), indices written as `1.000`.
+    #[test]
+    fn accepts_files_from_other_writers() {
+        let t = TIPPER
+            .replace("AndMethod='min'", "AndMethod=''")
+            .replace("OrMethod='max'", "OrMethod = ''")
+            .replace("[1.5 5]", "[1.5 5 0 0]")
+            .replace("Name='food'", "Name = 'food'")
+            .replace("2 0, 2 (1) : 1", "2.000 0.000 , 2.000 (1.000) : 1 ");
+        let p = parse(&t).unwrap();
+        assert_eq!(p.and_method, AndMethod::Min);
+        assert_eq!(p.or_method, OrMethod::Max);
+        assert_eq!(
+            p.inputs[0].terms[1].mf,
+            MembershipFn::Gaussmf { sigma: 1.5, c: 5.0 }
+        );
+        assert_eq!(p.inputs[1].name, "food");
+        assert_eq!(p.rules[1].antecedents, vec![2, 0]);
+        // Padding must be zeros: anything else is a wrong parameter count.
+        assert!(parse(&TIPPER.replace("[1.5 5]", "[1.5 5 1]")).is_err());
+        // An empty Type or DefuzzMethod is still an error.
+        assert!(parse(&TIPPER.replace("DefuzzMethod='centroid'", "DefuzzMethod=''")).is_err());
+        assert_eq!(
+            parse(&TIPPER.replace("OrMethod='max'", "OrMethod='sum'"))
+                .unwrap()
+                .or_method,
+            OrMethod::Sum
+        );
     }
 
     #[test]

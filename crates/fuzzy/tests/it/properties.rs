@@ -16,11 +16,12 @@ fn fixture(stem: &str) -> Fis {
     Fis::from_path(&p).unwrap()
 }
 
-const STEMS: [&str; 11] = [
+const STEMS: [&str; 12] = [
     "allmf_centroid",
     "bench_35rules",
     "max_agg_som",
     "no_rule_fired",
+    "or_sum_multi",
     "paper_pressure",
     "paper_road_type",
     "probor_agg_mom",
@@ -278,7 +279,7 @@ proptest! {
     }
 
     #[test]
-    fn mutated_files_never_panic(idx in 0usize..11, pos in 0usize..2000, byte in any::<u8>()) {
+    fn mutated_files_never_panic(idx in 0usize..12, pos in 0usize..2000, byte in any::<u8>()) {
         let mut text = fixture(STEMS[idx]).to_fis_string().into_bytes();
         let p = pos % text.len();
         text[p] = byte;
