@@ -74,7 +74,8 @@ impl BenchConfig {
     /// # Errors
     ///
     /// [`PlantError::InvalidParam`] naming the field and value, from [`BenchParams::validate`],
-    /// [`crate::HydraulicParams::validate`], [`SensorParams::validate`], the load (must lie in
+    /// [`crate::HydraulicParams::validate`], [`SensorParams::validate`],
+    /// [`SurfaceSchedule::validate`] (curve coefficients), the load (must lie in
     /// [0, 1e6] N) and pad-friction (in [0, 10]) schedules, and the initial speed (finite, in [0, 200]
     /// m/s).
     pub fn validate(&self) -> Result<(), PlantError> {
@@ -83,6 +84,7 @@ impl BenchConfig {
             h.validate()?;
         }
         self.sensors.validate()?;
+        self.surface.validate()?;
         self.normal_load.validate_range("normal_load_n", 0.0, 1e6)?;
         self.pad_friction
             .validate_range("pad_friction", 0.0, 10.0)?;

@@ -102,12 +102,25 @@ impl SurfaceSchedule {
     /// One surface for the whole run.
     #[must_use]
     pub fn constant(curve: FrictionCurve) -> Self {
-        Self::new(vec![SurfaceSegment::new(
+        // A single segment at t = 0 is structurally valid; its curve's coefficients are checked by
+        // `SurfaceSchedule::validate`, which `Bench::new` calls.
+        Self::prepare(vec![SurfaceSegment::new(
             SegmentStart::Time(0.0),
             curve,
             "surface",
         )])
-        .unwrap_or_else(|_| unreachable!("a single segment at t = 0 is valid"))
+    }
+
+    /// Checks the coefficients of every segment's curve.
+    ///
+    /// # Errors
+    ///
+    /// [`PlantError::InvalidParam`] naming the segment and coefficient (`surface[1].curve.c2`).
+    pub fn validate(&self) -> Result<(), PlantError> {
+        for (i, seg) in self.segments.iter().enumerate() {
+            seg.curve.validate(&format!("surface[{i}].curve."))?;
+        }
+        Ok(())
     }
 
     /// Checks the segments and precomputes their peaks.
@@ -189,6 +202,11 @@ impl SurfaceSchedule {
                 }
             }
         }
+        Ok(Self::prepare(segments))
+    }
+
+    /// Precomputes peaks and slopes of structurally valid segments.
+    fn prepare(segments: Vec<SurfaceSegment>) -> Self {
         let mut prepared: Vec<Prepared> = Vec::with_capacity(segments.len());
         for (i, seg) in segments.iter().enumerate() {
             let peak = seg.curve.peak();
@@ -217,13 +235,14 @@ impl SurfaceSchedule {
             .map(|s| s.curve.max_slope())
             .fold(0.0, f64::max);
         let starts = segments.iter().map(|s| s.start.value()).collect();
-        Ok(Self {
+        let by_distance = segments[0].start.is_distance();
+        Self {
             segments,
             prepared,
             starts,
             by_distance,
             max_slope,
-        })
+        }
     }
 
     /// The segments.
@@ -353,6 +372,25 @@ mod tests {
         assert!((pmu - exact.1).abs() < 1e-3, "{pmu} vs {}", exact.1);
         assert!((ps - exact.0).abs() < 0.02, "{ps} vs {}", exact.0);
         assert_eq!(s.locate(0.0, 14.5).weight, 1.0);
+    }
+
+    #[test]
+    fn constant_defers_curve_checks_to_validate() {
+        let bad = SurfaceSchedule::constant(FrictionCurve::Burckhardt {
+            c1: 1.0,
+            c2: f64::NAN,
+            c3: 0.1,
+        });
+        let msg = bad.validate().unwrap_err().to_string();
+        assert!(
+            msg.contains("surface[0].curve.c2") && msg.contains("NaN"),
+            "{msg}"
+        );
+        assert!(
+            SurfaceSchedule::constant(Road::Snow.burckhardt())
+                .validate()
+                .is_ok()
+        );
     }
 
     #[test]

@@ -274,3 +274,43 @@ fn reset_replays_the_same_run() {
     assert_eq!(b.state().belt_speed_mps, 27.2);
     assert_eq!(trace(&mut b), first);
 }
+
+#[test]
+fn bench_new_rejects_bad_values_naming_field_and_value() {
+    let check = |c: absbench_plant::BenchConfig, what: &[&str]| {
+        let msg = Bench::new(c).unwrap_err().to_string();
+        for w in what {
+            assert!(msg.contains(w), "{msg} lacks {w}");
+        }
+    };
+    let d = absbench_plant::BenchConfig::default;
+    let mut c = d();
+    c.params.wheel_inertia_kg_m2 = -1.0;
+    check(c, &["wheel_inertia_kg_m2", "-1"]);
+    let mut c = d();
+    c.surface = absbench_plant::SurfaceSchedule::constant(FrictionCurve::Pacejka {
+        b: -2.0,
+        c: 1.9,
+        d: 1.0,
+        e: 0.5,
+    });
+    check(c, &["surface[0].curve.b", "-2"]);
+    let mut c = d();
+    c.normal_load = Schedule::constant(-5.0);
+    check(c, &["normal_load_n", "-5"]);
+    let mut c = d();
+    c.pad_friction = Schedule::steps(vec![(0.0, 1.0), (1.0, -0.5)]).unwrap();
+    check(c, &["pad_friction (at t = 1 s)", "-0.5"]);
+    let mut c = d();
+    c.initial_speed_mps = f64::INFINITY;
+    check(c, &["initial_speed_mps", "inf"]);
+    let mut c = d();
+    c.brake = absbench_plant::BrakeModel::Hydraulic(absbench_plant::HydraulicParams {
+        dead_time_s: -0.01,
+        ..Default::default()
+    });
+    check(c, &["hydraulic.dead_time_s", "-0.01"]);
+    let mut c = d();
+    c.sensors.pressure_offset_pa = f64::NAN;
+    check(c, &["sensors.pressure_offset_pa", "NaN"]);
+}
