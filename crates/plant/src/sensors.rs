@@ -83,6 +83,9 @@ impl SensorParams {
     }
 }
 
+/// Notch passages handled one by one within a plant step; beyond this the sensor skips ahead.
+const MAX_NOTCHES_PER_STEP: f64 = 16.0;
+
 /// Gaussian samples by Box–Muller on a seeded ChaCha8 stream.
 #[derive(Debug, Clone)]
 pub(crate) struct Noise {
@@ -153,7 +156,16 @@ impl Sensors {
             return;
         }
         let turned = angle1_rad - angle0_rad;
-        while angle1_rad >= self.next_notch_rad && turned > 0.0 {
+        if !(turned.is_finite() && turned > 0.0) {
+            return;
+        }
+        // More than a few notches in one plant step means a wheel spinning absurdly fast: only the
+        // last two passages matter for the reading, so skip ahead (and keep the loop bounded).
+        let behind = (angle1_rad - self.next_notch_rad) / self.notch_pitch_rad;
+        if behind > MAX_NOTCHES_PER_STEP {
+            self.next_notch_rad += (behind - 2.0).floor() * self.notch_pitch_rad;
+        }
+        while angle1_rad >= self.next_notch_rad {
             let frac = ((self.next_notch_rad - angle0_rad) / turned).clamp(0.0, 1.0);
             let mut t = t0_s + frac * dt_s;
             if self.p.notch_jitter_s > 0.0 {
@@ -258,6 +270,20 @@ mod tests {
         s.on_step(0.9, 0.2, 0.0, 2.0);
         let expected = (TAU / 4.0) / (0.9 + 0.2 * (TAU / 4.0) / 2.0);
         assert_relative_eq!(s.wheel_speed(1.0, 0.0), expected, max_relative = 1e-12);
+    }
+
+    #[test]
+    fn absurd_wheel_speeds_keep_the_notch_loop_bounded() {
+        let p = SensorParams {
+            notch_jitter_s: 0.0,
+            ..SensorParams::default()
+        };
+        let mut s = Sensors::new(p, 10.0);
+        s.on_step(0.0, 1e-4, 0.0, 1e9);
+        assert!(s.wheel_speed(1e-4, 0.0).is_finite());
+        s.on_step(1e-4, 1e-4, 1e9, f64::INFINITY);
+        s.on_step(2e-4, 1e-4, 1e9, f64::NAN);
+        assert!(s.wheel_speed(2e-4, 0.0).is_finite());
     }
 
     #[test]
