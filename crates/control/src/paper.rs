@@ -93,10 +93,13 @@ pub struct PaperFuzzyParams {
     /// `P̂ + ṡ_max·Iw·v̂/(re·KB)`, where P̂ = µ̂·Fz·re/KB is the pressure whose torque the
     /// estimated friction balances (what the wheel can take): a pressure excess ΔP drives the slip
     /// at ṡ = re·KB·ΔP/(Iw·v), so the cap bounds how fast the block can push the wheel towards
-    /// lock. At speed it never binds (≈ 77 bar of excess at 27 m/s with the default); at low
+    /// lock. At speed it never binds (≈ 54 bar of excess at 27 m/s with the default); at low
     /// speed it stops the block's absolute "H" (≈ 80 bar) from locking a wheel on a low-µ surface
-    /// within one sample. Default 10 /s.
+    /// within one sample. Default 7 /s.
     pub slip_rate_limit_per_s: f64,
+    /// The cap's P̂ uses a peak-hold of µ̂ that decays at this rate, 1/s (µ̂ dips each time the
+    /// slip swings low in a cycle; that is not less friction to be had). Default 0.5 /s.
+    pub cap_mu_decay_per_s: f64,
     /// Slope variant only: the slope is recomputed only when |ŝ(t) − ŝ(t−1)| is at least this
     /// (otherwise the last slope is held), and it is clamped to the block's input range.
     /// Default 1e-3.
@@ -132,7 +135,8 @@ impl Default for PaperFuzzyParams {
             cutout_speed_mps: 3.0,
             engage_slip: 0.08,
             engage_decel_mps2: 15.0,
-            slip_rate_limit_per_s: 10.0,
+            slip_rate_limit_per_s: 7.0,
+            cap_mu_decay_per_s: 0.5,
             slope_min_slip_delta: 1e-3,
             road_fis: None,
             pressure_fis: None,
@@ -195,6 +199,7 @@ impl PaperFuzzyParams {
         )?;
         check_positive(C, "engage_decel_mps2", self.engage_decel_mps2)?;
         check_non_negative(C, "slip_rate_limit_per_s", self.slip_rate_limit_per_s)?;
+        check_non_negative(C, "cap_mu_decay_per_s", self.cap_mu_decay_per_s)?;
         check_positive(C, "slope_min_slip_delta", self.slope_min_slip_delta)?;
         Ok(())
     }
@@ -254,6 +259,8 @@ struct State {
     prev_slip: f64,
     slope: f64,
     have_prev: bool,
+    /// Peak-hold of µ̂ for the slip-rate cap (decays at `cap_mu_decay_per_s`).
+    mu_hold: f64,
 }
 
 impl PaperFuzzy {
@@ -395,6 +402,11 @@ impl Controller for PaperFuzzy {
         self.state.prev_error = Some(error);
         let block_pa = self.pressure.eval(error, derror) * BAR_TO_PA;
 
+        // Peak-hold of µ̂ for the cap: µ̂ dips whenever the slip swings low in a cycle, which is
+        // not a lower friction potential.
+        let decay = self.params.cap_mu_decay_per_s * input.dt_s;
+        self.state.mu_hold = obs.mu.max(self.state.mu_hold - decay);
+
         // Engagement and cut-out.
         let decel_mps2 = -obs.wheel_accel_rad_s2 * self.params.model.rolling_radius_m;
         let fast_enough = obs.belt_speed_mps >= self.params.cutout_speed_mps;
@@ -416,7 +428,7 @@ impl Controller for PaperFuzzy {
         } else if block_pa.is_finite() {
             let m = &self.params.model;
             let cap = if self.params.slip_rate_limit_per_s > 0.0 {
-                m.balance_pressure_pa(obs.mu)
+                m.balance_pressure_pa(self.state.mu_hold)
                     + self.params.slip_rate_limit_per_s * m.wheel_inertia_kg_m2 * obs.belt_speed_mps
                         / (m.rolling_radius_m * m.brake_gain_nm_per_pa)
             } else {

@@ -19,9 +19,9 @@ pub struct PiParams {
     pub estimator: ObserverParams,
     /// Fixed slip reference. Default 0.12.
     pub slip_ref: f64,
-    /// Proportional gain, Pa per unit slip error. Default 300 bar = 3e7 Pa.
+    /// Proportional gain, Pa per unit slip error. Default 100 bar = 1e7 Pa.
     pub kp_pa: f64,
-    /// Integral gain, Pa/s per unit slip error. Default 5000 bar/s = 5e8 Pa/s.
+    /// Integral gain, Pa/s per unit slip error. Default 1000 bar/s = 1e8 Pa/s.
     pub ki_pa_per_s: f64,
     /// Below this estimated belt speed the driver's demand passes straight through, m/s.
     /// Default 3 m/s.
@@ -35,8 +35,8 @@ impl Default for PiParams {
             sample_time_s: 0.01,
             estimator: ObserverParams::default(),
             slip_ref: 0.12,
-            kp_pa: 300.0 * BAR_TO_PA,
-            ki_pa_per_s: 5000.0 * BAR_TO_PA,
+            kp_pa: 100.0 * BAR_TO_PA,
+            ki_pa_per_s: 1000.0 * BAR_TO_PA,
             cutout_speed_mps: 3.0,
         }
     }

@@ -177,3 +177,68 @@ fn baselines_brake_in_a_sane_way() {
         }
     }
 }
+
+#[test]
+fn slip_rate_cap_prevents_low_speed_locks_on_snow() {
+    // From 8 m/s on snow the slip reacts ≈ 3.4 times faster to a pressure excess than at 27 m/s;
+    // without the cap the block's absolute "H" locks the wheel again and again.
+    let lock_with = |limit: f64| {
+        let p = PaperFuzzyParams {
+            slip_rate_limit_per_s: limit,
+            ..PaperFuzzyParams::default()
+        };
+        let mut c = PaperFuzzy::new(&p).unwrap();
+        let run = util::run(&mut c, &|_| util::SNOW, 8.0, 100.0, 8.0);
+        (util::lock_time_s(&run, 3.0), run)
+    };
+    let (capped, run) = lock_with(PaperFuzzyParams::default().slip_rate_limit_per_s);
+    let (uncapped, _) = lock_with(0.0);
+    eprintln!("lock with cap {capped} s, without {uncapped} s");
+    assert!(capped <= 0.15, "{capped}");
+    assert!(uncapped > capped + 0.1, "{uncapped} vs {capped}");
+    // The cap binds: engaged commands stay below the balance pressure at µ = 0.3 plus the
+    // slip-rate allowance at the initial speed.
+    let m = absbench_control::BenchModel::default();
+    let allowance =
+        7.0 * m.wheel_inertia_kg_m2 * 8.0 / (m.rolling_radius_m * m.brake_gain_nm_per_pa);
+    let bound = m.balance_pressure_pa(0.3) + allowance;
+    for s in run.iter().filter(|s| s.signals.abs_active == 1.0) {
+        assert!(s.command_pa <= bound, "{} > {bound}", s.command_pa);
+    }
+}
+
+/// Regression: with a period-timing wheel sensor the reading freezes while the wheel runs into
+/// lock; read as ω̇ = 0, together with PB(t) instead of the interval's mean pressure, it gave
+/// µ̂ ≈ 0.5–0.7 on snow (µ* = 0.19), v̂ fell far below the belt and the wheel locked for seconds.
+#[test]
+fn regress_notched_sensor_estimator_guards() {
+    let run = |p: &PaperFuzzyParams| {
+        let mut c = PaperFuzzy::new(p).unwrap();
+        let disc = util::NotchedDisc::new(48, 27.2 / 0.28);
+        let surface = |t: f64| if t < 1.5 { util::WET } else { util::SNOW };
+        util::run_with(&mut c, &surface, 27.2, 100.0, 15.0, Some(disc))
+    };
+    let guarded = run(&PaperFuzzyParams::default());
+    let bare = run(&PaperFuzzyParams {
+        pressure_average: false,
+        skip_stale_readings: false,
+        wheel_notches: 0,
+        slip_rate_limit_per_s: 0.0,
+        ..PaperFuzzyParams::default()
+    });
+    let (g_v, b_v) = (
+        util::speed_rms_error(&guarded, 3.0),
+        util::speed_rms_error(&bare, 3.0),
+    );
+    let (g_l, b_l) = (
+        util::lock_time_s(&guarded, 3.0),
+        util::lock_time_s(&bare, 3.0),
+    );
+    eprintln!("v̂ rms guarded {g_v} bare {b_v}; lock guarded {g_l} bare {b_l}");
+    assert!(g_v < 0.3, "v̂ rms {g_v}");
+    assert!(g_l < 0.2, "lock {g_l}");
+    assert!(
+        b_v > 2.0 * g_v || b_l > g_l + 0.3,
+        "the guards make no difference?"
+    );
+}

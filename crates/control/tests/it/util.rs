@@ -66,7 +66,7 @@ pub struct Sample {
 }
 
 /// Runs `ctrl` from `v0_mps` with the driver demanding `demand_bar` from t = 0, on `surface(t)`,
-/// until the belt is slower than 0.5 m/s or `t_end_s`.
+/// until the belt is slower than 0.5 m/s or `t_end_s`. Exact wheel-speed sensor.
 pub fn run(
     ctrl: &mut dyn Controller,
     surface: &dyn Fn(f64) -> Surface,
@@ -74,6 +74,60 @@ pub fn run(
     demand_bar: f64,
     t_end_s: f64,
 ) -> Vec<Sample> {
+    run_with(ctrl, surface, v0_mps, demand_bar, t_end_s, None)
+}
+
+/// A notched-disc wheel-speed sensor with period timing (no jitter): the reading is the notch
+/// pitch over the time between the last two notch passages, held until the next one, and 0 after
+/// 0.1 s without a notch.
+#[derive(Debug, Clone, Copy)]
+pub struct NotchedDisc {
+    pitch_rad: f64,
+    next_rad: f64,
+    last_notch_s: f64,
+    reading_rad_s: f64,
+}
+
+impl NotchedDisc {
+    /// A disc with `notches` notches on a wheel turning at `omega_rad_s` (a notch just passed).
+    pub fn new(notches: u32, omega_rad_s: f64) -> Self {
+        let pitch_rad = std::f64::consts::TAU / f64::from(notches);
+        Self {
+            pitch_rad,
+            next_rad: pitch_rad,
+            last_notch_s: -pitch_rad / omega_rad_s,
+            reading_rad_s: omega_rad_s,
+        }
+    }
+
+    /// Registers the wheel angle `angle_rad` reached at `t_s`.
+    fn advance(&mut self, angle_rad: f64, t_s: f64) {
+        while angle_rad >= self.next_rad {
+            self.reading_rad_s = self.pitch_rad / (t_s - self.last_notch_s);
+            self.last_notch_s = t_s;
+            self.next_rad += self.pitch_rad;
+        }
+    }
+
+    fn read(&self, t_s: f64) -> f64 {
+        if t_s - self.last_notch_s > 0.1 {
+            0.0
+        } else {
+            self.reading_rad_s
+        }
+    }
+}
+
+/// As [`run`], with an optional notched-disc sensor instead of the exact one.
+pub fn run_with(
+    ctrl: &mut dyn Controller,
+    surface: &dyn Fn(f64) -> Surface,
+    v0_mps: f64,
+    demand_bar: f64,
+    t_end_s: f64,
+    mut disc: Option<NotchedDisc>,
+) -> Vec<Sample> {
+    let mut angle_rad = 0.0;
     let m = BenchModel::default();
     let g = m.normal_load_n * m.drum_radius_m * m.drum_radius_m / m.belt_inertia_kg_m2;
     let dt = 1e-4;
@@ -93,7 +147,7 @@ pub fn run(
             valve_in = last_cmd;
             let meas = Measurement {
                 t_s: t,
-                wheel_omega_rad_s: omega,
+                wheel_omega_rad_s: disc.map_or(omega, |d| d.read(t)),
                 brake_pressure_pa: p,
                 driver_demand_pa: demand_bar * BAR_TO_PA,
                 belt_speed_mps: f64::NAN,
@@ -125,6 +179,10 @@ pub fn run(
         let tb = m.brake_gain_nm_per_pa * p;
         let domega = (fx * m.rolling_radius_m - tb) / m.wheel_inertia_kg_m2;
         omega = (omega + domega * dt).max(0.0);
+        angle_rad += omega * dt;
+        if let Some(d) = disc.as_mut() {
+            d.advance(angle_rad, (tick + 1) as f64 * dt);
+        }
         v = (v - mu * g * dt).max(0.0);
         tick += 1;
     }
