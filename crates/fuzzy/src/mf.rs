@@ -326,6 +326,7 @@ impl MembershipFn {
     /// For [`MembershipFn::Constant`] this is the constant and for [`MembershipFn::Linear`] it is
     /// `NaN` (a linear output needs every input: use [`MembershipFn::sugeno_value`]).
     #[must_use]
+    #[inline(always)]
     pub fn eval(&self, x: f64) -> f64 {
         if x.is_nan() {
             return f64::NAN;
