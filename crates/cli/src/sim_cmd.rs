@@ -21,7 +21,7 @@ use rayon::prelude::*;
 pub enum SimCommand {
     /// Runs the paper's tests (Figs. 13–16) and writes their figures and a report (start here).
     Paper(PaperArgs),
-    /// Runs one scenario: writes trace.csv, summary.json and plots, prints a summary table.
+    /// Runs one scenario: writes trace.csv, summary.json and plots (PNG, SVG), prints a summary table.
     Run(RunArgs),
     /// Runs several controllers on the same scenario: one table and overlay plots.
     Compare(CompareArgs),
@@ -38,7 +38,7 @@ pub struct RunArgs {
     /// Output folder (default: out/<scenario name>).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Skip the plots.
+    /// Skip the plots (and the run of the simplified model they show beside the bench).
     #[arg(long)]
     pub no_plots: bool,
 }
@@ -239,7 +239,11 @@ fn cmd_run(a: &RunArgs) -> anyhow::Result<ExitCode> {
         );
     }
     if !a.no_plots {
-        figures::run_figure(&out.join("figure"), &o, None)?;
+        // The paper's figures set the bench ("real") beside the simplified model ("simulated": ideal
+        // brake and sensors) run with the same controller.
+        let sim = simulate(&scenario.simplified());
+        write_outputs(&out.join("simulated"), &sim)?;
+        figures::run_figure(&out.join("figure"), &o, Some(&sim))?;
     }
     say(&summary_table(&o.summary));
     say(&format!("wrote {}\n", out.display()));

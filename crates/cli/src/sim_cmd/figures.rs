@@ -157,7 +157,12 @@ pub(crate) fn run_figure(
         },
     ];
     let title = format!("{}, controller {}", o.scenario.name, o.summary.controller);
-    figure(stem, &title, &panels, 2)
+    // The time axis spans the bench's run; a simplified model that does not stop is cut there.
+    let x_range = match (t.first(), t.last()) {
+        (Some(&a), Some(&b)) => Some((a, b)),
+        _ => None,
+    };
+    figure(stem, &title, &panels, 2, x_range)
 }
 
 /// Writes `stem.png` and `stem.svg` overlaying every controller: belt speed, wheel speed, slip and
@@ -208,5 +213,11 @@ pub(crate) fn overlay_figure(stem: &Path, outcomes: &[Outcome]) -> anyhow::Resul
     let name = outcomes
         .first()
         .map_or("comparison", |o| o.scenario.name.as_str());
-    figure(stem, &format!("{name}: controllers compared"), &panels, 2)
+    figure(
+        stem,
+        &format!("{name}: controllers compared"),
+        &panels,
+        2,
+        None,
+    )
 }

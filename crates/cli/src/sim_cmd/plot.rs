@@ -124,6 +124,7 @@ fn draw<DB: DrawingBackend>(
     title: &str,
     panels: &[Panel],
     cols: usize,
+    x_range: Option<(f64, f64)>,
 ) -> anyhow::Result<()>
 where
     DB::ErrorType: 'static,
@@ -133,7 +134,9 @@ where
     let root = root.titled(title, ("sans-serif", 22)).map_err(e)?;
     let rows = panels.len().div_ceil(cols).max(1);
     let areas = root.split_evenly((rows, cols));
-    let (x0, x1) = data_range(panels);
+    let (x0, x1) = x_range
+        .filter(|(a, b)| a.is_finite() && b.is_finite() && b > a)
+        .unwrap_or_else(|| data_range(panels));
     for (area, panel) in areas.iter().zip(panels) {
         let (y0, y1) = y_range(panel);
         let mut chart = ChartBuilder::on(area)
@@ -168,8 +171,10 @@ where
             }
             let mut first = true;
             for run in runs.into_iter().filter(|r| !r.is_empty()) {
+                // Width 1: plotters joins thick polylines with unlimited miters, and the fast
+                // pressure reversals of ABS cycling would draw long spikes.
                 let drawn = chart
-                    .draw_series(LineSeries::new(run, color.stroke_width(2)))
+                    .draw_series(LineSeries::new(run, color.stroke_width(1)))
                     .map_err(e)?;
                 if first {
                     drawn.label(s.label.clone()).legend(move |(x, y)| {
@@ -195,7 +200,8 @@ where
     Ok(())
 }
 
-/// Writes `stem.png` and `stem.svg` with the panels in a grid of `cols` columns. Returns both paths.
+/// Writes `stem.png` and `stem.svg` with the panels in a grid of `cols` columns; the time axis spans
+/// `x_range` (default: all the data). Returns both paths.
 ///
 /// # Errors
 /// If a file cannot be written or drawing fails.
@@ -204,6 +210,7 @@ pub fn figure(
     title: &str,
     panels: &[Panel],
     cols: usize,
+    x_range: Option<(f64, f64)>,
 ) -> anyhow::Result<[PathBuf; 2]> {
     crate::fonts::register();
     let rows = panels.len().div_ceil(cols).max(1) as u32;
@@ -212,11 +219,13 @@ pub fn figure(
     let svg = stem.with_extension("svg");
     {
         let root = BitMapBackend::new(&png, size).into_drawing_area();
-        draw(&root, title, panels, cols).with_context(|| format!("writing {}", png.display()))?;
+        draw(&root, title, panels, cols, x_range)
+            .with_context(|| format!("writing {}", png.display()))?;
     }
     {
         let root = SVGBackend::new(&svg, size).into_drawing_area();
-        draw(&root, title, panels, cols).with_context(|| format!("writing {}", svg.display()))?;
+        draw(&root, title, panels, cols, x_range)
+            .with_context(|| format!("writing {}", svg.display()))?;
     }
     for p in [&png, &svg] {
         if !p.is_file() {
