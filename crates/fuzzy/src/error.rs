@@ -41,6 +41,9 @@ pub enum FisError {
     /// A system built in code (not parsed) is inconsistent.
     #[error("invalid fuzzy system: {0}")]
     Invalid(String),
+    /// A number of output samples outside `2..=1_000_000`.
+    #[error("number of output points must be in 2..=1000000, got {0}")]
+    Points(usize),
     /// The file could not be read.
     #[error("{}: cannot read file: {source}", path.display())]
     Io {

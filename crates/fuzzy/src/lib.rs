@@ -263,12 +263,10 @@ impl Fis {
     /// The same system with `n` output samples.
     ///
     /// # Errors
-    /// [`FisError::Invalid`] when `n < 2` or `n > 1_000_000`.
+    /// [`FisError::Points`] when `n < 2` or `n > 1_000_000`.
     pub fn try_with_points(self, n: usize) -> Result<Self, FisError> {
         if !(2..=1_000_000).contains(&n) {
-            return Err(FisError::Invalid(format!(
-                "number of output points must be in 2..=1000000, got {n}"
-            )));
+            return Err(FisError::Points(n));
         }
         let plan = eval::Plan::build(&self.parts, n);
         Ok(Self {
@@ -327,6 +325,46 @@ mod tests {
     use super::*;
 
     fn assert_send_sync<T: Send + Sync>() {}
+
+    const ONE: &str = "[System]\nName='one'\nType='mamdani'\nNumInputs=1\nNumOutputs=1\nNumRules=1\n\
+        AndMethod='min'\nOrMethod='max'\nImpMethod='min'\nAggMethod='max'\nDefuzzMethod='centroid'\n\
+        [Input1]\nName='x'\nRange=[0 1]\nNumMFs=1\nMF1='a':'trimf',[0 0.5 1]\n\
+        [Output1]\nName='y'\nRange=[0 4]\nNumMFs=1\nMF1='b':'trimf',[0 1 2]\n[Rules]\n1, 1 (1) : 1\n";
+
+    #[test]
+    fn points_are_configurable_and_checked() {
+        let fis = Fis::parse(ONE).unwrap();
+        assert_eq!(fis.points(), DEFAULT_POINTS);
+        // 5 points on [0 4]: x = 0..4, clipped triangle at 0.5 (x = 0.5) -> samples 0, 0.5, 0, 0, 0.
+        let five = fis.clone().with_points(5);
+        assert_eq!(five.eval(&[0.25]), vec![1.0]);
+        assert!(matches!(
+            fis.clone().try_with_points(1),
+            Err(FisError::Points(1))
+        ));
+        assert_eq!(five, fis, "points are not part of the definition");
+    }
+
+    #[test]
+    #[should_panic(expected = "number of output points")]
+    fn with_points_panics_below_two() {
+        let _ = Fis::parse(ONE).unwrap().with_points(0);
+    }
+
+    #[test]
+    #[should_panic(expected = "scratch was made by a different system")]
+    fn foreign_scratch_is_a_caller_bug() {
+        let fis = Fis::parse(ONE).unwrap();
+        let mut s = fis.clone().with_points(7).scratch();
+        fis.eval_into(&[0.5], &mut s, &mut [0.0]);
+    }
+
+    #[test]
+    #[should_panic(expected = "wrong number of inputs")]
+    fn wrong_input_length_is_a_caller_bug() {
+        let fis = Fis::parse(ONE).unwrap();
+        let _ = fis.eval(&[0.5, 0.5]);
+    }
 
     #[test]
     fn fis_is_send_and_sync() {
