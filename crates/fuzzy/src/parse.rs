@@ -377,13 +377,31 @@ fn rule(line: usize, t: &str, parts: &FisParts) -> Result<Rule, FisError> {
     let n_in = parts.inputs.len();
     let n_out = parts.outputs.len();
     let want = || format!("expected {n_in} input and {n_out} output indices like '1 2, 1 (1) : 1'");
+    if !t.contains(':') && !t.contains('(') {
+        // The bare numeric form: indices, weight, connection ("1 1 1 1 1").
+        let v: Vec<&str> = t
+            .split(|c: char| c.is_whitespace() || c == ',')
+            .filter(|x| !x.is_empty())
+            .collect();
+        if v.len() == n_in + n_out + 2 {
+            let canonical = format!(
+                "{}, {} ({}) : {}",
+                v[..n_in].join(" "),
+                v[n_in..n_in + n_out].join(" "),
+                v[n_in + n_out],
+                v[n_in + n_out + 1]
+            );
+            return rule(line, &canonical, parts);
+        }
+    }
     let (body, conn) = t.rsplit_once(':').ok_or_else(|| {
         FisError::parse(line, format!("rule: missing ': connection'; {}", want()))
     })?;
-    let conn = match conn.trim() {
-        "1" => Connection::And,
-        "2" => Connection::Or,
-        c => {
+    let conn = match conn.trim().parse::<f64>() {
+        Ok(1.0) => Connection::And,
+        Ok(2.0) => Connection::Or,
+        _ => {
+            let c = conn.trim();
             return Err(FisError::parse(
                 line,
                 format!("rule: connection '{c}' must be 1 (and) or 2 (or)"),
