@@ -221,6 +221,11 @@ impl PaperFuzzyParams {
 /// and stays engaged until v̂ falls below [`PaperFuzzyParams::cutout_speed_mps`], where the demand
 /// is handed back, as production ABS does.
 ///
+/// **Guards not in the paper** (defaults on, see [`PaperFuzzyParams`] and the crate README): the
+/// RLS freezes on lock and at very low wheel speed, uses the mean pressure over the interval,
+/// skips held (stale) wheel readings; the slip uses a held-reading bound on ω for a notched-disc
+/// sensor; v̂ never falls below ω·re; and the engaged command is capped by a slip-rate limit.
+///
 /// **Faults.** An invalid wheel speed (see [`crate::input`]) holds the last valid command (or the
 /// demand if there is none); an invalid pressure only skips the RLS update; an invalid demand
 /// keeps the last valid one as ceiling (0 if none). The fault flags go into [`Signals::fault`].
