@@ -320,6 +320,11 @@ fn validate(
             None
         }
     };
+    let speed_span = raw
+        .initial_speed_mps
+        .as_ref()
+        .or(raw.initial_speed_kph.as_ref())
+        .map(|v| v.span());
     let duration_s = match &raw.duration_s {
         Some(v) => check_num(p, v, "duration_s", 0.0, true, 3600.0),
         None => {
@@ -496,6 +501,14 @@ fn validate(
         base_dir,
     );
 
+    if let (Some(v0), Some(span)) = (initial_speed_mps, speed_span.clone())
+        && v0 <= stop_speed_mps
+    {
+        p.at(
+            Some(span),
+            format!("the initial speed {v0} m/s must exceed the stop speed {stop_speed_mps} m/s"),
+        );
+    }
     if let Err(e) = bench.validate() {
         p.at(None, format!("bench: {e}"));
     }
@@ -986,6 +999,8 @@ impl Scenario {
         crate::metrics::MetricsConfig {
             stop_speed_mps: self.stop_speed_mps,
             cutout_speed_mps: self.cutout_speed_mps(),
+            // "No locked wheel above the cut-out speed": never below MODEL.md's 3 m/s.
+            lock_min_speed_mps: self.cutout_speed_mps().max(3.0),
             drum_radius_m: self.bench.drum_radius_m,
             belt_inertia_kg_m2: self.bench.belt_inertia_kg_m2,
             segments: self.segment_names(),

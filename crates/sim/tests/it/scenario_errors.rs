@@ -105,6 +105,15 @@ fn negative_speed_names_the_line() {
 }
 
 #[test]
+fn initial_speed_must_exceed_the_stop_speed() {
+    let text = MINIMAL.replace("27.2", "0.5").replace(
+        "duration_s = 10.0",
+        "duration_s = 10.0\nstop_speed_mps = 1.0",
+    );
+    one_problem(&text, 2, "must exceed the stop speed");
+}
+
+#[test]
 fn wrong_type_names_the_line() {
     let e = err(&MINIMAL.replace("27.2", "\"fast\""));
     assert_eq!(problems(&e)[0].0, 2, "{e}");
