@@ -173,6 +173,9 @@ pub struct Bench {
     mu_slope: f64,
     tick: u64,
     belt_gain_m_per_kg: f64,
+    /// Whether load, pad friction or surface change over the run (otherwise their values are set
+    /// once at construction and the step skips their look-ups).
+    time_varying: bool,
 }
 
 impl Bench {
@@ -211,8 +214,12 @@ impl Bench {
             mu_slope: 0.0,
             tick: 0,
             belt_gain_m_per_kg: p.drum_radius_m * p.drum_radius_m / p.belt_inertia_kg_m2,
+            time_varying: !(config.normal_load.is_constant()
+                && config.pad_friction.is_constant()
+                && config.surface.segments().len() == 1),
             cfg: config,
         };
+        bench.update_inputs(0.0);
         bench.update_derived(0.0);
         bench
     }
@@ -328,15 +335,16 @@ impl Bench {
 
     /// Recomputes the quantities that follow from (t, v, ω, d, PB): schedules, surface, slip, µ.
     fn update_derived(&mut self, t_s: f64) {
+        if self.time_varying {
+            self.update_inputs(t_s);
+        }
         let p = &self.cfg.params;
         let st = &mut self.state;
         st.t_s = t_s;
-        st.normal_load_n = self.cfg.normal_load.at(t_s);
-        st.pad_friction = self.cfg.pad_friction.at(t_s);
-        let at = self.cfg.surface.locate(t_s, st.belt_distance_m);
-        st.segment = at.index;
-        st.surface_weight = at.weight;
-        (st.peak_slip, st.peak_mu) = self.cfg.surface.peak(at);
+        let at = SurfacePoint {
+            index: st.segment,
+            weight: st.surface_weight,
+        };
         st.slip = slip(st.belt_speed_mps, st.wheel_omega_rad_s, p.rolling_radius_m);
         let (mu, slope) = self.cfg.surface.mu_and_slope(at, st.slip);
         st.mu = mu;
@@ -344,6 +352,17 @@ impl Bench {
         st.tire_force_n = mu * st.normal_load_n;
         st.belt_decel_mps2 = st.tire_force_n * self.belt_gain_m_per_kg;
         st.brake_torque_nm = p.brake_gain_nm_per_pa * st.pad_friction * st.caliper_pressure_pa;
+    }
+
+    /// Looks up the Table I inputs at `t_s`: load, pad friction, surface segment and its peak.
+    fn update_inputs(&mut self, t_s: f64) {
+        let st = &mut self.state;
+        st.normal_load_n = self.cfg.normal_load.at(t_s);
+        st.pad_friction = self.cfg.pad_friction.at(t_s);
+        let at = self.cfg.surface.locate(t_s, st.belt_distance_m);
+        st.segment = at.index;
+        st.surface_weight = at.weight;
+        (st.peak_slip, st.peak_mu) = self.cfg.surface.peak(at);
     }
 
     /// Linearly implicit Euler on ω (through dFx/dω = −Fz·re·µ'(s)/v), explicit Euler on v.

@@ -127,6 +127,12 @@ impl Schedule {
         }
     }
 
+    /// Whether the schedule has a single point (a constant value).
+    #[must_use]
+    pub fn is_constant(&self) -> bool {
+        self.times_s.len() == 1
+    }
+
     /// The interpolation.
     #[must_use]
     pub fn interpolation(&self) -> Interpolation {
