@@ -15,7 +15,10 @@
 //! - **Segment statistics** use the window samples on that segment, skipping the first
 //!   [`MetricsConfig::settle_s`] (0.3 s) after the wheel entered it (or after brake application, for the
 //!   first), so that the transient after a µ jump does not count.
-//! - **Wheel-lock time**: the time with slip > 0.5 while v > 3 m/s.
+//! - **Wheel-lock time**: the time with slip > 0.5 while v > 3 m/s (or above the controller's cut-out
+//!   speed, if that is higher). Samples where the controller has handed the wheel back to the driver
+//!   by its own reading (`abs_active` = 0 and v̂ < cut-out speed) do not count: the cut-out is decided
+//!   on v̂, which differs from v by the estimate error. `wheel_lock_time_raw_s` counts them too.
 //! - **Estimate errors**: RMS of v̂ − v and µ̂ − µ(s) over the window samples where the estimate is finite.
 //! - **Road-type accuracy**: the share of window samples whose road-type output falls in the class of
 //!   the true surface. Output classes: nearest centre of the road block's output terms (ice 0.35,
@@ -41,7 +44,8 @@
 //! | `abs_window_s` | s | length of the ABS window |
 //! | `adhesion_utilization` | – | ε over the ABS window |
 //! | `adhesion_utilization_r13h` | – | ε over 12.5 → 4.17 m/s |
-//! | `wheel_lock_time_s` | s | time with slip > 0.5 above 3 m/s |
+//! | `wheel_lock_time_s` | s | time with slip > 0.5 above 3 m/s, while ABS has not cut out |
+//! | `wheel_lock_time_raw_s` | s | the same, also counting samples after the controller's cut-out |
 //! | `wheel_locked_above_cutout` | bool | `wheel_lock_time_s` > 0 |
 //! | `max_slip_above_cutout` | – | largest slip in the window after the first settle time |
 //! | `segments` | list | per surface segment, see below |
@@ -218,8 +222,11 @@ pub struct Summary {
     pub adhesion_utilization: Option<f64>,
     /// Adhesion utilisation over 12.5 → 4.17 m/s.
     pub adhesion_utilization_r13h: Option<f64>,
-    /// Time with slip > 0.5 above 3 m/s, s.
+    /// Time with slip > 0.5 above 3 m/s (or the cut-out speed if higher), not counting samples where
+    /// the controller has cut out by its own speed estimate, s.
     pub wheel_lock_time_s: f64,
+    /// The same without the cut-out exception: every sample with slip > 0.5 above that speed, s.
+    pub wheel_lock_time_raw_s: f64,
     /// Whether the wheel locked above the cut-out speed.
     pub wheel_locked_above_cutout: bool,
     /// Largest slip in the window after the first settle time.
@@ -379,8 +386,18 @@ pub fn summarize(
         _ => None,
     };
 
+    let abs_active = trace.get(Channel::AbsActive);
+    let v_est = trace.get(Channel::BeltSpeedEst);
+    let locked = |k: usize| slip[k] > config.lock_slip && v[k] > config.lock_min_speed_mps;
+    // The controller decides its cut-out on its own estimate v̂: a wheel it has handed back to the
+    // driver because v̂ fell below the cut-out speed is not an ABS lock.
+    let cut_out = |k: usize| abs_active[k] == 0.0 && v_est[k] < config.cutout_speed_mps;
+    let wheel_lock_time_raw_s: f64 = (0..n)
+        .filter(|&k| locked(k))
+        .map(interval)
+        .fold(0.0, |a, b| a + b);
     let wheel_lock_time_s: f64 = (0..n)
-        .filter(|&k| slip[k] > config.lock_slip && v[k] > config.lock_min_speed_mps)
+        .filter(|&k| locked(k) && !cut_out(k))
         .map(interval)
         .fold(0.0, |a, b| a + b);
 
@@ -487,6 +504,7 @@ pub fn summarize(
         adhesion_utilization,
         adhesion_utilization_r13h,
         wheel_lock_time_s,
+        wheel_lock_time_raw_s,
         wheel_locked_above_cutout: wheel_lock_time_s > 0.0,
         max_slip_above_cutout,
         segments,
@@ -597,6 +615,24 @@ mod tests {
         assert_eq!(RoadClass::of_road_type(0.45), RoadClass::Snow);
         assert_eq!(RoadClass::of_road_type(0.55), RoadClass::Wet);
         assert_eq!(RoadClass::of_road_type(0.70), RoadClass::Dry);
+    }
+
+    #[test]
+    fn lock_after_the_controllers_own_cutout_does_not_count() {
+        let g = absbench_core::units::G_MPS2;
+        let mut tr = synthetic(20.0, 0.5 * g, 1.0, 1.0);
+        // The controller is out (abs_active = 0) and reads 1 m/s low: it cuts out at v = 4 m/s.
+        let mut rebuilt = Trace::with_capacity(tr.len());
+        for k in 0..tr.len() {
+            let mut row: Vec<f64> = Channel::ALL.iter().map(|&c| tr.get(c)[k]).collect();
+            row[Channel::AbsActive as usize] = 0.0;
+            row[Channel::BeltSpeedEst as usize] = row[Channel::BeltSpeed as usize] - 1.0;
+            rebuilt.push_values(&row);
+        }
+        tr = rebuilt;
+        let s = summarize(&tr, &MetricsConfig::default(), "x", "y");
+        assert!((s.wheel_lock_time_raw_s - 17.0 / (0.5 * g)).abs() < 0.01);
+        assert!((s.wheel_lock_time_s - 16.0 / (0.5 * g)).abs() < 0.01);
     }
 
     #[test]

@@ -335,7 +335,7 @@ pub(crate) fn paper_report(tests: &[PaperTest]) -> Report {
         let _ = writeln!(md);
         let _ = writeln!(md, "| measure | real bench | simulated model |");
         let _ = writeln!(md, "|---|---|---|");
-        let rows: [(&str, String, String); 8] = [
+        let rows: [(&str, String, String); 9] = [
             (
                 "stopping distance (m)",
                 f(s.stopping_distance_m, 2),
@@ -360,6 +360,11 @@ pub(crate) fn paper_report(tests: &[PaperTest]) -> Report {
                 "wheel lock time (s)",
                 format!("{:.3}", s.wheel_lock_time_s),
                 format!("{:.3}", sim.wheel_lock_time_s),
+            ),
+            (
+                "wheel lock time incl. after the cut-out (s)",
+                format!("{:.3}", s.wheel_lock_time_raw_s),
+                format!("{:.3}", sim.wheel_lock_time_raw_s),
             ),
             (
                 "v̂ RMS error (m/s)",
