@@ -46,6 +46,7 @@
 //! | `adhesion_utilization_r13h` | – | ε over 12.5 → 4.17 m/s |
 //! | `wheel_lock_time_s` | s | time with slip > 0.5 above 3 m/s, while ABS has not cut out |
 //! | `wheel_lock_time_raw_s` | s | the same, also counting samples after the controller's cut-out |
+//! | `longest_lock_s` | s | longest continuous lock episode counted in `wheel_lock_time_s` |
 //! | `wheel_locked_above_cutout` | bool | `wheel_lock_time_s` > 0 |
 //! | `max_slip_above_cutout` | – | largest slip in the window after the first settle time |
 //! | `segments` | list | per surface segment, see below |
@@ -227,6 +228,8 @@ pub struct Summary {
     pub wheel_lock_time_s: f64,
     /// The same without the cut-out exception: every sample with slip > 0.5 above that speed, s.
     pub wheel_lock_time_raw_s: f64,
+    /// The longest continuous episode counted in `wheel_lock_time_s`, s.
+    pub longest_lock_s: f64,
     /// Whether the wheel locked above the cut-out speed.
     pub wheel_locked_above_cutout: bool,
     /// Largest slip in the window after the first settle time.
@@ -400,6 +403,16 @@ pub fn summarize(
         .filter(|&k| locked(k) && !cut_out(k))
         .map(interval)
         .fold(0.0, |a, b| a + b);
+    let mut longest_lock_s: f64 = 0.0;
+    let mut episode_s = 0.0;
+    for k in 0..n {
+        if locked(k) && !cut_out(k) {
+            episode_s += interval(k);
+            longest_lock_s = longest_lock_s.max(episode_s);
+        } else {
+            episode_s = 0.0;
+        }
+    }
 
     // Entry sample of each segment: the first sample on it.
     let n_seg = seg
@@ -505,6 +518,7 @@ pub fn summarize(
         adhesion_utilization_r13h,
         wheel_lock_time_s,
         wheel_lock_time_raw_s,
+        longest_lock_s,
         wheel_locked_above_cutout: wheel_lock_time_s > 0.0,
         max_slip_above_cutout,
         segments,
@@ -633,6 +647,7 @@ mod tests {
         let s = summarize(&tr, &MetricsConfig::default(), "x", "y");
         assert!((s.wheel_lock_time_raw_s - 17.0 / (0.5 * g)).abs() < 0.01);
         assert!((s.wheel_lock_time_s - 16.0 / (0.5 * g)).abs() < 0.01);
+        assert!((s.longest_lock_s - s.wheel_lock_time_s).abs() < 1e-9);
     }
 
     #[test]

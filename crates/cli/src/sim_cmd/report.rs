@@ -224,7 +224,10 @@ pub(crate) fn checks(s: &Summary) -> Vec<Check> {
     }
     out.push(Check {
         what: "no locked wheel above the cut-out speed".into(),
-        value: format!("{:.3} s", s.wheel_lock_time_s),
+        value: format!(
+            "{:.3} s (longest episode {:.3} s)",
+            s.wheel_lock_time_s, s.longest_lock_s
+        ),
         band: "0 s".into(),
         pass: s.wheel_lock_time_s == 0.0,
     });
