@@ -74,6 +74,9 @@ pub struct PaperFuzzyParams {
     /// Notches on the wheel-speed disc, 0 if unknown (see [`ObserverParams::wheel_notches`]).
     /// Default 48.
     pub wheel_notches: u32,
+    /// Pressure-sensor zero calibration (see
+    /// [`ObserverParams::pressure_zero_settle_samples`]); 0 = off. Default 20.
+    pub pressure_zero_settle_samples: u32,
     /// Raise v̂ to ω·re when below it (see [`ObserverParams::wheel_speed_floor`]). Default `true`.
     pub wheel_speed_floor: bool,
     /// Second input of the road-type block. Default [`RoadInput::Slip`].
@@ -129,6 +132,7 @@ impl Default for PaperFuzzyParams {
             skip_stale_readings: obs.skip_stale_readings,
             pressure_average: obs.pressure_average,
             wheel_notches: obs.wheel_notches,
+            pressure_zero_settle_samples: obs.pressure_zero_settle_samples,
             wheel_speed_floor: obs.wheel_speed_floor,
             road_input: RoadInput::Slip,
             slip_ref_gain: 0.3,
@@ -159,6 +163,7 @@ impl PaperFuzzyParams {
             skip_stale_readings: self.skip_stale_readings,
             pressure_average: self.pressure_average,
             wheel_notches: self.wheel_notches,
+            pressure_zero_settle_samples: self.pressure_zero_settle_samples,
             wheel_speed_floor: self.wheel_speed_floor,
         }
     }
@@ -449,6 +454,7 @@ impl Controller for PaperFuzzy {
         if input.omega_rad_s.is_some() && obs.initialised {
             self.state.last_command_pa = Some(command_pa);
         }
+        self.observer.note_command(command_pa);
 
         *signals = Signals {
             mu_est: obs.mu,

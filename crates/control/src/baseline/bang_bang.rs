@@ -148,6 +148,7 @@ impl Controller for BangBang {
             };
             self.command_pa = (self.command_pa + rate * input.dt_s).clamp(0.0, ceiling);
         }
+        self.observer.note_command(self.command_pa);
         *signals = Signals {
             mu_est: obs.mu,
             belt_speed_est_mps: obs.belt_speed_mps,

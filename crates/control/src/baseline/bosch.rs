@@ -304,6 +304,7 @@ impl Controller for Bosch {
         if input.omega_rad_s.is_some() && obs.initialised {
             self.command_pa = Some(command);
         }
+        self.observer.note_command(command);
         *signals = Signals {
             mu_est: obs.mu,
             belt_speed_est_mps: obs.belt_speed_mps,

@@ -166,6 +166,7 @@ impl Controller for Pi {
         if valid {
             self.command_pa = Some(command);
         }
+        self.observer.note_command(command);
         *signals = Signals {
             mu_est: obs.mu,
             belt_speed_est_mps: obs.belt_speed_mps,

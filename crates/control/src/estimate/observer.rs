@@ -47,6 +47,13 @@ pub struct ObserverParams {
     /// pitch in t_held (only below about two notches per sample, so that a steady reading from an
     /// exact sensor is never mistaken for a stale one). Default 48 (the bench's disc).
     pub wheel_notches: u32,
+    /// Pressure-sensor zero calibration: once the command has been 0 for this many samples (the
+    /// caliper has emptied), the measured pressure is the sensor's offset; it is tracked with a
+    /// gain of 0.05 per sample (while the reading is within ±1 bar) and subtracted before eq. 4.
+    /// Eq. 4 cannot tell a constant pressure offset from friction: +0.05 bar reads as µ +0.001,
+    /// which eq. 6 integrates into 0.1–0.3 m/s of v̂ error over a long low-µ stop. The controller
+    /// reports its commands with [`Observer::note_command`]. 0 = off. Default 20 (0.2 s).
+    pub pressure_zero_settle_samples: u32,
     /// If `true`, v̂ is raised to the wheel's circumferential speed ω·re whenever it falls below it
     /// (a braked wheel never runs faster than the belt). Not in the paper; it stops a µ̂ that is too
     /// high from dragging v̂ below the wheel. Default `true`.
@@ -66,6 +73,7 @@ impl Default for ObserverParams {
             pressure_average: true,
             skip_stale_readings: true,
             wheel_notches: 48,
+            pressure_zero_settle_samples: 20,
             wheel_speed_floor: true,
         }
     }
@@ -158,8 +166,17 @@ pub struct Observer {
     held_s: f64,
     prev_pressure_pa: Option<f64>,
     prev_slip: f64,
+    /// Samples since the command became 0.
+    zero_command_samples: u32,
+    /// Estimated pressure-sensor offset, Pa.
+    pressure_offset_pa: f64,
     initialised: bool,
 }
+
+/// Largest pressure-sensor offset the zero calibration accepts, Pa (1 bar).
+const MAX_PRESSURE_OFFSET_PA: f64 = 1.0e5;
+/// Gain of the zero calibration per sample.
+const PRESSURE_ZERO_GAIN: f64 = 0.05;
 
 impl Observer {
     /// A new observer for `model` (validated by the caller).
@@ -187,6 +204,8 @@ impl Observer {
             held_s: 0.0,
             prev_pressure_pa: None,
             prev_slip: 0.0,
+            zero_command_samples: 0,
+            pressure_offset_pa: 0.0,
             initialised: false,
         }
     }
@@ -200,7 +219,25 @@ impl Observer {
         self.held_s = 0.0;
         self.prev_pressure_pa = None;
         self.prev_slip = 0.0;
+        self.zero_command_samples = 0;
+        self.pressure_offset_pa = 0.0;
         self.initialised = false;
+    }
+
+    /// Tells the observer the command just sent, Pa (for the pressure zero calibration of
+    /// [`ObserverParams::pressure_zero_settle_samples`]).
+    pub fn note_command(&mut self, command_pa: f64) {
+        if command_pa <= 0.0 {
+            self.zero_command_samples = self.zero_command_samples.saturating_add(1);
+        } else {
+            self.zero_command_samples = 0;
+        }
+    }
+
+    /// The estimated pressure-sensor offset, Pa.
+    #[must_use]
+    pub fn pressure_offset_pa(&self) -> f64 {
+        self.pressure_offset_pa
     }
 
     /// The RLS estimator (for inspection).
@@ -218,6 +255,14 @@ impl Observer {
         dt_s: f64,
     ) -> ObserverOutput {
         let re = self.rolling_radius_m;
+        let settle = self.params.pressure_zero_settle_samples;
+        let settled = settle > 0 && self.zero_command_samples >= settle;
+        if let (true, Some(p)) = (settled, pressure_pa)
+            && p.abs() <= MAX_PRESSURE_OFFSET_PA
+        {
+            self.pressure_offset_pa += PRESSURE_ZERO_GAIN * (p - self.pressure_offset_pa);
+        }
+        let pressure_pa = pressure_pa.map(|p| p - self.pressure_offset_pa);
         if !self.initialised {
             if let Some(omega) = omega_rad_s {
                 self.belt.init(omega * re);
@@ -340,6 +385,25 @@ mod tests {
             let out = obs.update(Some(90.0), Some(0.0), 0.01);
             assert_eq!(out.slip, 0.0);
         }
+    }
+
+    #[test]
+    fn pressure_zero_is_calibrated_while_the_command_is_zero() {
+        let m = BenchModel::default();
+        let mut obs = Observer::new(&m, &ObserverParams::default());
+        let offset = 0.05e5;
+        for k in 0..200 {
+            obs.note_command(if k < 50 { 1.0e6 } else { 0.0 });
+            obs.update(Some(90.0 - 0.01 * f64::from(k)), Some(offset), 0.01);
+        }
+        approx::assert_abs_diff_eq!(obs.pressure_offset_pa(), offset, epsilon = 10.0);
+        // A non-zero command stops the calibration; an implausible reading is ignored.
+        let mut obs = Observer::new(&m, &ObserverParams::default());
+        for k in 0..100 {
+            obs.note_command(0.0);
+            obs.update(Some(90.0 - 0.01 * f64::from(k)), Some(5.0e5), 0.01);
+        }
+        assert_eq!(obs.pressure_offset_pa(), 0.0);
     }
 
     #[test]
