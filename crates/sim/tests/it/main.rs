@@ -4,6 +4,7 @@ mod determinism;
 mod no_alloc;
 mod partial;
 mod physics;
+mod requirements;
 mod scenario_errors;
 mod shipped;
 mod util;
