@@ -419,18 +419,26 @@ fn validate(
         if let Some(v) = &b.dt_s
             && let Some(dt) = check_num(p, v, "bench.dt_s", 0.0, true, 0.01)
         {
-            let n = control_period_s / dt;
-            if (n - n.round()).abs() > 1e-6 * n.max(1.0) || n.round() < 1.0 {
-                p.at(
-                    sp(v),
-                    format!(
-                        "`bench.dt_s` = {dt} does not divide the control period {control_period_s} s \
-                         into whole steps"
-                    ),
-                );
-            }
             bench.dt_s = dt;
         }
+    }
+    // The controller runs every whole number of plant steps.
+    let steps = control_period_s / bench.dt_s;
+    if (steps - steps.round()).abs() > 1e-6 * steps.max(1.0) || steps.round() < 1.0 {
+        let dt_span = raw
+            .bench
+            .as_ref()
+            .and_then(|b| b.dt_s.as_ref())
+            .map(|v| v.span());
+        let span = dt_span.or_else(|| raw.control_period_s.as_ref().map(|v| v.span()));
+        p.at(
+            span,
+            format!(
+                "the plant step `bench.dt_s` = {} s does not divide the control period \
+                 `control_period_s` = {control_period_s} s into whole steps",
+                bench.dt_s
+            ),
+        );
     }
     if 1.0 / record_rate_hz < bench.dt_s * 0.999
         && let Some(v) = &raw.record_rate_hz

@@ -171,6 +171,11 @@ fn every_problem_is_reported_not_just_the_first() {
 fn dt_must_divide_the_control_period() {
     let text = MINIMAL.to_owned() + "[bench]\ndt_s = 0.00015\n";
     one_problem(&text, 13, "does not divide");
+    let text = MINIMAL.replace(
+        "duration_s = 10.0",
+        "duration_s = 10.0\ncontrol_period_s = 0.00015",
+    );
+    one_problem(&text, 4, "does not divide");
     let ok = MINIMAL.to_owned() + "[bench]\ndt_s = 0.0002\n";
     assert_eq!(parse(&ok).unwrap().ticks_per_control(), 50);
 }
