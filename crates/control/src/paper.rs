@@ -88,9 +88,11 @@ pub struct PaperFuzzyParams {
     pub cutout_speed_mps: f64,
     /// ABS engages (and stays engaged down to the cut-out speed) when ŝ exceeds this. Default 0.08.
     pub engage_slip: f64,
-    /// … or when the wheel's circumferential deceleration `−ω̇·re` exceeds this, m/s². Default
-    /// 15 m/s² (≈ 1.5 g, more than any belt deceleration µ*·g the bench can give, so only a wheel
-    /// running into lock decelerates this hard).
+    /// … or, if > 0, when the wheel's circumferential deceleration `−ω̇·re` exceeds this, m/s²
+    /// (e.g. 15 m/s², more than any belt deceleration µ*·g the bench can give). 0 = off, the
+    /// default: a pressure step decelerates the wheel at many g for a sample or two even when the
+    /// demand is well within what the wheel can take, so this criterion also engages ABS on a
+    /// moderate stop (harmlessly, the command then equals the demand, but `abs_active` lies).
     pub engage_decel_mps2: f64,
     /// Slip-rate limit ṡ_max, 1/s (0 = off). Not in the paper. The engaged command is capped at
     /// `P̂ + ṡ_max·Iw·v̂/(re·KB)`, where P̂ = µ̂·Fz·re/KB is the pressure whose torque the
@@ -138,7 +140,7 @@ impl Default for PaperFuzzyParams {
             slip_ref_gain: 0.3,
             cutout_speed_mps: 3.0,
             engage_slip: 0.08,
-            engage_decel_mps2: 15.0,
+            engage_decel_mps2: 0.0,
             slip_rate_limit_per_s: 7.0,
             cap_mu_decay_per_s: 0.5,
             slope_min_slip_delta: 1e-3,
@@ -202,7 +204,7 @@ impl PaperFuzzyParams {
             1.0,
             "must be in [0, 1]",
         )?;
-        check_positive(C, "engage_decel_mps2", self.engage_decel_mps2)?;
+        check_non_negative(C, "engage_decel_mps2", self.engage_decel_mps2)?;
         check_non_negative(C, "slip_rate_limit_per_s", self.slip_rate_limit_per_s)?;
         check_non_negative(C, "cap_mu_decay_per_s", self.cap_mu_decay_per_s)?;
         check_positive(C, "slope_min_slip_delta", self.slope_min_slip_delta)?;
@@ -221,8 +223,8 @@ impl PaperFuzzyParams {
 ///    command in bar, clipped to [0, min(driver demand, max pressure)].
 ///
 /// **Engagement.** Until ABS engages the driver's demand passes straight through. It engages when
-/// ŝ > [`PaperFuzzyParams::engage_slip`] or the wheel decelerates harder than
-/// [`PaperFuzzyParams::engage_decel_mps2`] (both mean the demand exceeds what the wheel can take),
+/// ŝ > [`PaperFuzzyParams::engage_slip`] (the demand exceeds what the wheel can take: the slip
+/// leaves the linear zone; optionally also on a wheel deceleration threshold),
 /// and stays engaged until v̂ falls below [`PaperFuzzyParams::cutout_speed_mps`], where the demand
 /// is handed back, as production ABS does.
 ///
@@ -423,7 +425,9 @@ impl Controller for PaperFuzzy {
         if obs.initialised
             && !self.state.engaged
             && fast_enough
-            && (obs.slip > self.params.engage_slip || decel_mps2 > self.params.engage_decel_mps2)
+            && (obs.slip > self.params.engage_slip
+                || (self.params.engage_decel_mps2 > 0.0
+                    && decel_mps2 > self.params.engage_decel_mps2))
         {
             self.state.engaged = true;
         }

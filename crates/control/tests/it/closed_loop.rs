@@ -189,7 +189,9 @@ fn slip_rate_cap_prevents_low_speed_locks_on_snow() {
         };
         let mut c = PaperFuzzy::new(&p).unwrap();
         let run = util::run(&mut c, &|_| util::SNOW, 8.0, 100.0, 8.0);
-        (util::lock_time_s(&run, 3.0), run)
+        // After the initial application transient (the demand passes until ŝ > 0.08).
+        let settled: Vec<util::Sample> = run.iter().filter(|s| s.t_s >= 0.3).copied().collect();
+        (util::lock_time_s(&settled, 3.0), run)
     };
     let (capped, run) = lock_with(PaperFuzzyParams::default().slip_rate_limit_per_s);
     let (uncapped, _) = lock_with(0.0);

@@ -42,7 +42,7 @@ fn user_pressure_block_replaces_the_shipped_one() {
     };
     user.step(&m0, 0.01, &mut sig);
     let m1 = Measurement {
-        wheel_omega_rad_s: 97.0 * 0.93,
+        wheel_omega_rad_s: 97.0 * 0.85,
         brake_pressure_pa: 60.0 * BAR_TO_PA,
         ..m0
     };
