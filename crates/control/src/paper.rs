@@ -98,7 +98,7 @@ pub struct PaperFuzzyParams {
     /// `P̂ + ṡ_max·Iw·v̂/(re·KB)`, where P̂ = µ̂·Fz·re/KB is the pressure whose torque the
     /// estimated friction balances (what the wheel can take): a pressure excess ΔP drives the slip
     /// at ṡ = re·KB·ΔP/(Iw·v), so the cap bounds how fast the block can push the wheel towards
-    /// lock. At speed it never binds (≈ 54 bar of excess at 27 m/s with the default); at low
+    /// lock. At 27 m/s it allows ≈ 54 bar above P̂ with the default (no effect on dry asphalt); at low
     /// speed it stops the block's absolute "H" (≈ 80 bar) from locking a wheel on a low-µ surface
     /// within one sample. Default 7 /s.
     pub slip_rate_limit_per_s: f64,
