@@ -131,7 +131,7 @@ impl Runner {
         scenario: &Scenario,
         controller: Box<dyn Controller>,
     ) -> Result<Runner, SimError> {
-        let bench = Bench::new(scenario.bench_config())?;
+        let bench = Bench::new(scenario.bench_config()?)?;
         Ok(Runner {
             bench,
             controller,

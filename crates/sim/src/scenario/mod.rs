@@ -32,8 +32,8 @@ use std::sync::Arc;
 use absbench_control::{ControllerConfig, ControllerKind};
 use absbench_core::units::{BAR_TO_PA, G_MPS2, kph_to_mps};
 use absbench_plant::{
-    BenchConfig, BenchParams, BrakeModel, FrictionCurve, HydraulicParams, Road, Schedule,
-    SegmentStart, SensorParams, SurfaceSchedule, SurfaceSegment, TabulatedCurve,
+    Bench, BenchConfig, BenchParams, BrakeModel, FrictionCurve, HydraulicParams, PlantError, Road,
+    Schedule, SegmentStart, SensorParams, SurfaceSchedule, SurfaceSegment, TabulatedCurve,
 };
 
 use error::{LineIndex, Problems};
@@ -148,33 +148,49 @@ impl Scenario {
         };
         let mut p = Problems::new(&index);
         let base_dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
+        let controller_span = raw.controller.as_ref().map(|c| c.span());
         let scenario = validate(raw, path, &base_dir, &mut p);
         if p.is_empty() {
             if let Some(s) = scenario {
-                return Ok(s);
+                // Build the bench and the controller once, so that every check of the plant and
+                // control crates (cross-field ones included) is reported here, with the file.
+                match s.bench_config().and_then(Bench::new) {
+                    Ok(_) => {}
+                    Err(e) => p.at(None, format!("bench: {e}")),
+                }
+                if let Err(e) = absbench_control::build(&s.controller) {
+                    p.at(controller_span, format!("controller: {e}"));
+                }
+                if p.is_empty() {
+                    return Ok(s);
+                }
+            } else {
+                p.at(None, "invalid scenario");
             }
-            p.at(None, "invalid scenario");
         }
         Err(invalid(p.into_sorted()))
     }
 
     /// The bench configuration of this scenario.
-    #[must_use]
-    pub fn bench_config(&self) -> BenchConfig {
+    ///
+    /// # Errors
+    ///
+    /// A [`PlantError`] if the surfaces do not form a valid schedule (never for a scenario read by
+    /// [`Scenario::parse`], which checks this).
+    pub fn bench_config(&self) -> Result<BenchConfig, PlantError> {
         let mut params = self.bench;
         params.stop_speed_mps = self.stop_speed_mps;
         let mut sensors = self.sensors;
         sensors.seed = self.seed;
-        BenchConfig {
+        Ok(BenchConfig {
             params,
             brake: self.brake,
-            surface: SurfaceSchedule::new(self.surfaces.clone())
-                .expect("surfaces were validated when the scenario was read"),
+            surface: SurfaceSchedule::new(self.surfaces.clone())?,
             normal_load: self.load.clone(),
             pad_friction: self.pad_friction.clone(),
             sensors,
             initial_speed_mps: self.initial_speed_mps,
-        }
+        })
     }
 
     /// The same scenario with another controller kind, with that kind's default parameters (and the

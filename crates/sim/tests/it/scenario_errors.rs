@@ -266,6 +266,20 @@ fn bad_fis_path_names_the_line() {
 }
 
 #[test]
+fn controller_cross_checks_name_the_controller_table() {
+    // Each value is in range alone; the controller crate rejects the pair.
+    let text = MINIMAL.replace(
+        "kind = \"paper-fuzzy\"",
+        "kind = \"oracle\"\nmin_slip_ref = 0.5\nmax_slip_ref = 0.2",
+    );
+    let e = err(&text);
+    let p = problems(&e);
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert_eq!(p[0].0, 4, "{p:?}");
+    assert!(p[0].1.starts_with("controller: "), "{p:?}");
+}
+
+#[test]
 fn surface_needs_exactly_one_curve() {
     let text = MINIMAL.replace(
         "road = \"ice\"",
