@@ -77,6 +77,9 @@ pub struct PaperFuzzyParams {
     /// Pressure-sensor zero calibration (see
     /// [`ObserverParams::pressure_zero_settle_samples`]); 0 = off. Default 20.
     pub pressure_zero_settle_samples: u32,
+    /// Free-rolling re-anchor of v̂ (see [`ObserverParams::free_rolling_samples`]); 0 = off.
+    /// Default 10.
+    pub free_rolling_samples: u32,
     /// Raise v̂ to ω·re when below it (see [`ObserverParams::wheel_speed_floor`]). Default `true`.
     pub wheel_speed_floor: bool,
     /// Second input of the road-type block. Default [`RoadInput::Slip`].
@@ -135,6 +138,7 @@ impl Default for PaperFuzzyParams {
             pressure_average: obs.pressure_average,
             wheel_notches: obs.wheel_notches,
             pressure_zero_settle_samples: obs.pressure_zero_settle_samples,
+            free_rolling_samples: obs.free_rolling_samples,
             wheel_speed_floor: obs.wheel_speed_floor,
             road_input: RoadInput::Slip,
             slip_ref_gain: 0.3,
@@ -166,6 +170,7 @@ impl PaperFuzzyParams {
             pressure_average: self.pressure_average,
             wheel_notches: self.wheel_notches,
             pressure_zero_settle_samples: self.pressure_zero_settle_samples,
+            free_rolling_samples: self.free_rolling_samples,
             wheel_speed_floor: self.wheel_speed_floor,
         }
     }

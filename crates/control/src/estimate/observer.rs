@@ -54,6 +54,13 @@ pub struct ObserverParams {
     /// which eq. 6 integrates into 0.1–0.3 m/s of v̂ error over a long low-µ stop. The controller
     /// reports its commands with [`Observer::note_command`]. 0 = off. Default 20 (0.2 s).
     pub pressure_zero_settle_samples: u32,
+    /// Free-rolling re-anchor: after this many samples in a row with the measured brake pressure
+    /// below 0.5 bar and the wheel's circumferential acceleration within ±1 m/s², the wheel rolls
+    /// freely at the belt speed (an unbraked tyre carries no slip), so v̂ is set to ω·re. Without
+    /// it, a controller that has released the brake on a v̂ that is too high can never see the
+    /// error: with no brake torque µ̂ → 0, eq. 6 stops v̂, and the slip it reads keeps the brake
+    /// off (the `pi` baseline coasted at 4 m/s on ice this way). 0 = off. Default 10 (0.1 s).
+    pub free_rolling_samples: u32,
     /// If `true`, v̂ is raised to the wheel's circumferential speed ω·re whenever it falls below it
     /// (a braked wheel never runs faster than the belt). Not in the paper; it stops a µ̂ that is too
     /// high from dragging v̂ below the wheel. Default `true`.
@@ -74,6 +81,7 @@ impl Default for ObserverParams {
             skip_stale_readings: true,
             wheel_notches: 48,
             pressure_zero_settle_samples: 20,
+            free_rolling_samples: 10,
             wheel_speed_floor: true,
         }
     }
@@ -170,8 +178,15 @@ pub struct Observer {
     zero_command_samples: u32,
     /// Estimated pressure-sensor offset, Pa.
     pressure_offset_pa: f64,
+    /// Samples in a row that looked free-rolling.
+    free_samples: u32,
     initialised: bool,
 }
+
+/// Brake pressure below which a wheel counts as unbraked, Pa (0.5 bar).
+const FREE_ROLLING_PRESSURE_PA: f64 = 0.5e5;
+/// Largest circumferential acceleration of a wheel that counts as rolling with the belt, m/s².
+const FREE_ROLLING_ACCEL_MPS2: f64 = 1.0;
 
 /// Largest pressure-sensor offset the zero calibration accepts, Pa (1 bar).
 const MAX_PRESSURE_OFFSET_PA: f64 = 1.0e5;
@@ -206,6 +221,7 @@ impl Observer {
             prev_slip: 0.0,
             zero_command_samples: 0,
             pressure_offset_pa: 0.0,
+            free_samples: 0,
             initialised: false,
         }
     }
@@ -221,6 +237,7 @@ impl Observer {
         self.prev_slip = 0.0;
         self.zero_command_samples = 0;
         self.pressure_offset_pa = 0.0;
+        self.free_samples = 0;
         self.initialised = false;
     }
 
@@ -316,6 +333,17 @@ impl Observer {
         if let (true, Some(omega)) = (self.params.wheel_speed_floor, omega_rad_s) {
             self.belt.raise_to(omega * re);
         }
+        let free = matches!(pressure_pa, Some(p) if p < FREE_ROLLING_PRESSURE_PA)
+            && (wheel_accel_rad_s2 * re).abs() <= FREE_ROLLING_ACCEL_MPS2;
+        self.free_samples = if free {
+            self.free_samples.saturating_add(1)
+        } else {
+            0
+        };
+        let n_free = self.params.free_rolling_samples;
+        if let (true, Some(omega)) = (n_free > 0 && self.free_samples >= n_free, omega_rad_s) {
+            self.belt.init(omega * re);
+        }
 
         // 3. Slip (eq. 1), with the held-reading bound on ω.
         if let Some(omega) = omega_rad_s {
@@ -404,6 +432,31 @@ mod tests {
             obs.update(Some(90.0 - 0.01 * f64::from(k)), Some(5.0e5), 0.01);
         }
         assert_eq!(obs.pressure_offset_pa(), 0.0);
+    }
+
+    #[test]
+    fn free_rolling_wheel_reanchors_the_belt_speed() {
+        // v̂ starts 2 m/s too high; the brake is off and the wheel rolls at a steady 20 m/s.
+        let m = BenchModel::default();
+        let mut obs = Observer::new(&m, &ObserverParams::default());
+        obs.update(Some(22.0 / m.rolling_radius_m), Some(0.0), 0.01);
+        let omega = 20.0 / m.rolling_radius_m;
+        let mut last = None;
+        for k in 0..12 {
+            // Tiny changes so that the reading is never held.
+            let out = obs.update(Some(omega + 1e-6 * f64::from(k)), Some(0.0), 0.01);
+            last = Some(out);
+        }
+        let out = last.unwrap();
+        approx::assert_abs_diff_eq!(out.belt_speed_mps, 20.0, epsilon = 1e-3);
+        approx::assert_abs_diff_eq!(out.slip, 0.0, epsilon = 1e-3);
+        // A braked wheel is never re-anchored.
+        let mut obs = Observer::new(&m, &ObserverParams::default());
+        obs.update(Some(22.0 / m.rolling_radius_m), Some(0.0), 0.01);
+        for k in 0..12 {
+            obs.update(Some(omega + 1e-6 * f64::from(k)), Some(20.0e5), 0.01);
+        }
+        assert!(obs.update(Some(omega), Some(20.0e5), 0.01).slip > 0.05);
     }
 
     #[test]
