@@ -244,3 +244,17 @@ fn regress_notched_sensor_estimator_guards() {
         "the guards make no difference?"
     );
 }
+
+#[test]
+fn moderate_stop_does_not_engage_abs() {
+    // 40 bar on dry asphalt is well below the ≈ 70 bar the wheel can take: the slip settles near
+    // 0.03, the paper's controller never engages and the demand passes unchanged.
+    let mut c = PaperFuzzy::new(&PaperFuzzyParams::default()).unwrap();
+    let run = util::run(&mut c, &|_| util::DRY, 27.2, 40.0, 8.0);
+    assert!(run.iter().all(|s| s.signals.abs_active == 0.0));
+    assert!(run.iter().all(|s| s.command_pa == 40.0e5));
+    assert!(
+        run.iter().all(|s| s.slip < 0.06),
+        "slip stays in the linear zone"
+    );
+}
