@@ -14,6 +14,10 @@
 //! - [`baseline`]: `none`, `bang-bang` (MATLAB `sldemo_absbrake`), `pi`, `bosch`, `oracle`.
 //! - [`build`] turns a [`ControllerConfig`] into a `Box<dyn Controller>`.
 //!
+//! The estimator chain is hardened for the bench's real sensors (a notched-disc wheel sensor with
+//! period timing, a pressure sensor with an offset) by guards that are not in the paper, each
+//! documented on [`estimate::ObserverParams`] / [`PaperFuzzyParams`] and switchable off.
+//!
 //! Every controller is deterministic, does not allocate in `step`, and survives any measurement
 //! (NaN, ±∞, negative, absurd): it falls back to a safe, finite command in
 //! [0, min(driver demand, max pressure)] and reports the problem in [`Signals::fault`].
