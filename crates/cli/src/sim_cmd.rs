@@ -329,12 +329,19 @@ fn cmd_paper(a: &PaperArgs) -> anyhow::Result<ExitCode> {
         .collect::<anyhow::Result<Vec<_>>>()?;
     create_dir(&a.out)?;
     // Each test twice: the "real" bench and the "simulated" simplified model, same controller.
-    let runs: Vec<(Outcome, Outcome)> = scenarios
+    // And every controller on the same bench, for a comparison against the oracle.
+    let runs: Vec<(Outcome, Outcome, Vec<Summary>)> = scenarios
         .par_iter()
-        .map(|s| (simulate(s), simulate(&s.simplified())))
+        .map(|s| {
+            let others = ControllerKind::ALL
+                .iter()
+                .map(|&k| simulate(&s.with_controller(k)).summary)
+                .collect();
+            (simulate(s), simulate(&s.simplified()), others)
+        })
         .collect();
     let mut tests = Vec::with_capacity(runs.len());
-    for (real, sim) in runs {
+    for (real, sim, controllers) in runs {
         let stem = real
             .scenario
             .path
@@ -349,6 +356,7 @@ fn cmd_paper(a: &PaperArgs) -> anyhow::Result<ExitCode> {
             stem,
             real,
             simulated: sim,
+            controllers,
             figure_png: plots[0].clone(),
             figure_svg: plots[1].clone(),
         });

@@ -132,6 +132,8 @@ pub(crate) struct PaperTest {
     pub real: Outcome,
     /// The "simulated" simplified model (ideal brake and sensors).
     pub simulated: Outcome,
+    /// Every controller on the same bench and scenario.
+    pub controllers: Vec<Summary>,
     /// The figure, PNG.
     pub figure_png: PathBuf,
     /// The figure, SVG.
@@ -416,6 +418,37 @@ pub(crate) fn paper_report(tests: &[PaperTest]) -> Report {
                 text,
                 "  [{verdict}] {}: {} (band {})",
                 c.what, c.value, c.band
+            );
+        }
+        let _ = writeln!(
+            md,
+            "\nEvery controller on the same bench (the oracle knows the true s* and speed: the \
+             physical limit):\n"
+        );
+        let _ = writeln!(
+            md,
+            "| controller | stopping distance (m) | vs oracle | adhesion utilisation | wheel lock time (s) | slip p50 per segment |"
+        );
+        let _ = writeln!(md, "|---|---|---|---|---|---|");
+        let oracle_m = t
+            .controllers
+            .iter()
+            .find(|c| c.controller == "oracle")
+            .and_then(|c| c.stopping_distance_m);
+        for c in &t.controllers {
+            let rel = match (c.stopping_distance_m, oracle_m) {
+                (Some(d), Some(o)) if o > 0.0 => format!("{:+.1} %", (d / o - 1.0) * 100.0),
+                _ => "-".to_owned(),
+            };
+            let p50: Vec<String> = c.segments.iter().map(|g| f(g.slip_p50, 3)).collect();
+            let _ = writeln!(
+                md,
+                "| {} | {} | {rel} | {} | {:.3} | {} |",
+                c.controller,
+                f(c.stopping_distance_m, 2),
+                f(c.adhesion_utilization, 3),
+                c.wheel_lock_time_s,
+                p50.join(", ")
             );
         }
         let png = t
