@@ -178,6 +178,17 @@ struct OutPlan {
     n_slots: usize,
     /// Range midpoint: the result when nothing fired.
     mid: f64,
+    /// The slots some rule uses as a consequent and whose set is not all zero, ascending.
+    used: Vec<u32>,
+}
+
+/// One rule, precompiled: its antecedents `ant[start..end]`, weight and connection.
+#[derive(Debug, Clone, Copy)]
+struct CRule {
+    start: u32,
+    end: u32,
+    weight: f64,
+    or: bool,
 }
 
 /// The precompiled evaluation plan of a [`crate::Fis`].
@@ -187,8 +198,6 @@ pub(crate) struct Plan {
     deg_input: Vec<u32>,
     /// Flattened antecedents: degree index, with [`NEG`] set for a negated term.
     ant: Vec<u32>,
-    /// `ant[ant_start[r]..ant_start[r+1]]` belongs to rule r.
-    ant_start: Vec<u32>,
     /// AND rules grouped by a key antecedent (a non-negated term): the rules keyed on degree `d`
     /// are `keyed[key_start[d]..key_start[d + 1]]`. When that degree is 0 the rule cannot fire
     /// (min or product with 0), so only the groups of non-zero degrees are visited.
@@ -197,8 +206,8 @@ pub(crate) struct Plan {
     keyed: Vec<u32>,
     /// Rules that have no key (OR rules, AND rules without a plain antecedent): always evaluated.
     unkeyed: Vec<u32>,
-    /// Rule connections.
-    conn: Vec<Connection>,
+    /// Per rule: antecedent range, weight, connection (one load in the hot loop).
+    crules: Vec<CRule>,
     /// Rule weights.
     weight: Vec<f64>,
     /// `cons[r * n_out + j]`: global slot (Mamdani) or term index (Sugeno) of rule r's consequent
@@ -212,6 +221,9 @@ pub(crate) struct Plan {
 }
 
 /// Per-caller buffers for [`crate::Fis::eval_into`], made by [`crate::Fis::scratch`].
+///
+/// (Rule firing strengths are not exposed: with max aggregation the evaluator keeps only the
+/// strength of each consequent.)
 #[derive(Debug, Clone)]
 pub struct Scratch {
     degrees: Vec<f64>,
@@ -227,12 +239,6 @@ impl Scratch {
     #[must_use]
     pub fn degrees(&self) -> &[f64] {
         &self.degrees
-    }
-
-    /// The firing strength of every rule from the last evaluation (weight included).
-    #[must_use]
-    pub fn firing(&self) -> &[f64] {
-        &self.firing
     }
 }
 
@@ -333,7 +339,18 @@ impl Plan {
                         table.extend(row);
                     }
                 }
+                let used = (0..n_slots as u32)
+                    .filter(|&k| {
+                        let (a, b) = span[k as usize];
+                        a <= b
+                            && p.rules.iter().any(|r| {
+                                let c = r.consequents[outs.len()];
+                                c != 0 && 2 * (c.unsigned_abs() - 1) + u32::from(c < 0) == k
+                            })
+                    })
+                    .collect();
                 outs.push(OutPlan {
+                    used,
                     x,
                     table,
                     span,
@@ -357,14 +374,24 @@ impl Plan {
                 });
             }
         }
+        let crules = p
+            .rules
+            .iter()
+            .enumerate()
+            .map(|(r, rule)| CRule {
+                start: ant_start[r],
+                end: ant_start[r + 1],
+                weight: rule.weight,
+                or: rule.connection == Connection::Or,
+            })
+            .collect();
         Plan {
             deg_input,
             ant,
-            ant_start,
             key_start,
             keyed,
             unkeyed,
-            conn: p.rules.iter().map(|r| r.connection).collect(),
+            crules,
             weight: p.rules.iter().map(|r| r.weight).collect(),
             cons,
             n_out,
@@ -413,7 +440,9 @@ impl Plan {
         if fast {
             s.strength.fill(0.0);
         }
-        s.firing.fill(0.0);
+        if !fast {
+            s.firing.fill(0.0);
+        }
         let deg = &s.degrees[..];
         for (d, &m) in deg.iter().enumerate() {
             if m != 0.0 {
@@ -443,14 +472,17 @@ impl Plan {
         firing: &mut [f64],
         strength: &mut [f64],
     ) {
-        let codes = &self.ant[self.ant_start[r] as usize..self.ant_start[r + 1] as usize];
-        let acc = match self.conn[r] {
-            Connection::And => and_fold(p.and_method, codes, deg),
-            Connection::Or => or_fold(p.or_method, codes, deg),
+        let cr = self.crules[r];
+        let codes = &self.ant[cr.start as usize..cr.end as usize];
+        let acc = if cr.or {
+            or_fold(p.or_method, codes, deg)
+        } else {
+            and_fold(p.and_method, codes, deg)
         };
-        let w = self.weight[r] * acc;
-        firing[r] = w;
-        if fast && w > 0.0 {
+        let w = cr.weight * acc;
+        if !fast {
+            firing[r] = w;
+        } else if w > 0.0 {
             for &c in &self.cons[r * self.n_out..(r + 1) * self.n_out] {
                 if c != NONE && w > strength[c as usize] {
                     strength[c as usize] = w;
@@ -491,15 +523,13 @@ impl Plan {
             let mut hi = 0usize;
             let mut n_active = 0;
             if self.max_agg_fast {
-                for k in 0..o.n_slots {
-                    if s.strength[o.slot_off + k] > 0.0 {
-                        let (a, b) = o.span[k];
-                        if a <= b {
-                            lo = lo.min(a as usize);
-                            hi = hi.max(b as usize);
-                            s.active[n_active] = k as u32;
-                            n_active += 1;
-                        }
+                for &k in &o.used {
+                    if s.strength[o.slot_off + k as usize] > 0.0 {
+                        let (a, b) = o.span[k as usize];
+                        lo = lo.min(a as usize);
+                        hi = hi.max(b as usize);
+                        s.active[n_active] = k;
+                        n_active += 1;
                     }
                 }
             } else {
