@@ -189,6 +189,9 @@ struct CRule {
     end: u32,
     weight: f64,
     or: bool,
+    /// AND rules: bit d set for every plain antecedent degree d < 64. The rule cannot fire
+    /// unless all of them are non-zero (min or product with 0 is 0).
+    need: u64,
 }
 
 /// The precompiled evaluation plan of a [`crate::Fis`].
@@ -383,6 +386,17 @@ impl Plan {
                 end: ant_start[r + 1],
                 weight: rule.weight,
                 or: rule.connection == Connection::Or,
+                need: if rule.connection == Connection::And {
+                    rule.antecedents
+                        .iter()
+                        .enumerate()
+                        .filter(|&(_, &t)| t > 0)
+                        .map(|(j, &t)| in_off[j] + t as usize - 1)
+                        .filter(|&d| d < 64)
+                        .fold(0u64, |m, d| m | (1u64 << d))
+                } else {
+                    0
+                },
             })
             .collect();
         Plan {
@@ -427,11 +441,17 @@ impl Plan {
         }
         // 1. Fuzzify every input term once.
         let mut d = 0;
+        // Bit d set when degree d (< 64) is non-zero.
+        let mut nonzero = 0u64;
         for (v, &x) in p.inputs.iter().zip(inputs) {
             for t in &v.terms {
                 let m = t.mf.eval(x);
                 // NaN only for infinite inputs with degenerate parameters: count it as 0.
-                s.degrees[d] = if m.is_nan() { 0.0 } else { m };
+                let m = if m.is_nan() { 0.0 } else { m };
+                s.degrees[d] = m;
+                if d < 64 {
+                    nonzero |= u64::from(m != 0.0) << d;
+                }
                 d += 1;
             }
         }
@@ -448,7 +468,9 @@ impl Plan {
             if m != 0.0 {
                 let group = &self.keyed[self.key_start[d] as usize..self.key_start[d + 1] as usize];
                 for &r in group {
-                    self.fire(p, r as usize, deg, fast, &mut s.firing, &mut s.strength);
+                    if self.crules[r as usize].need & !nonzero == 0 {
+                        self.fire(p, r as usize, deg, fast, &mut s.firing, &mut s.strength);
+                    }
                 }
             }
         }
