@@ -72,7 +72,7 @@ pub struct PaperFuzzyParams {
     /// Default `true`.
     pub pressure_average: bool,
     /// Notches on the wheel-speed disc, 0 if unknown (see [`ObserverParams::wheel_notches`]).
-    /// Default 48.
+    /// Default 100 (the bench's disc; the runner passes the scenario's `sensors.wheel_notches`).
     pub wheel_notches: u32,
     /// Pressure-sensor zero calibration (see
     /// [`ObserverParams::pressure_zero_settle_samples`]); 0 = off. Default 20.

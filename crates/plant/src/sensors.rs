@@ -6,13 +6,15 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::TAU;
 
-/// Sensor parameters. `Default` is a realistic bench: 48 notches, 2 µs timing jitter, 0.2 bar
+/// Sensor parameters. `Default` is a realistic bench: 100 notches, 2 µs timing jitter, 0.2 bar
 /// pressure noise with a 0.05 bar offset, 0.02 m/s belt-speed noise, seed 0.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorParams {
     /// Exact readings: wheel speed, caliper pressure and belt speed as they are. Default `false`.
     pub ideal: bool,
-    /// Notches on the wheel's disc (N ≥ 1). Default 48.
+    /// Notches on the wheel's disc (N ≥ 1). Default 100 (a design choice: the paper does not give
+    /// the count; with 48 the period-timing reading lags by 7–40 ms between 3 and 6 m/s and the
+    /// paper's controller cycles into lock there, see the top-level README's reconstruction notes).
     pub wheel_notches: u32,
     /// With no notch passage for this long, the wheel-speed reading drops to 0, s. Default 0.1.
     pub wheel_timeout_s: f64,
@@ -33,7 +35,7 @@ impl Default for SensorParams {
     fn default() -> Self {
         Self {
             ideal: false,
-            wheel_notches: 48,
+            wheel_notches: 100,
             wheel_timeout_s: 0.1,
             notch_jitter_s: 2e-6,
             pressure_noise_pa: 2e4,

@@ -45,7 +45,7 @@ pub struct ObserverParams {
     /// the observer takes ω ≤ (2π/N)/t_held for the slip once the reading has been held for
     /// t_held ≥ one sample and the held value itself would have moved the wheel by at least one
     /// pitch in t_held (only below about two notches per sample, so that a steady reading from an
-    /// exact sensor is never mistaken for a stale one). Default 48 (the bench's disc).
+    /// exact sensor is never mistaken for a stale one). Default 100 (the bench's disc).
     pub wheel_notches: u32,
     /// Pressure-sensor zero calibration: once the command has been 0 for this many samples (the
     /// caliper has emptied), the measured pressure is the sensor's offset; it is tracked with a
@@ -79,7 +79,7 @@ impl Default for ObserverParams {
             mu_max: 1.5,
             pressure_average: true,
             skip_stale_readings: true,
-            wheel_notches: 48,
+            wheel_notches: 100,
             pressure_zero_settle_samples: 20,
             free_rolling_samples: 10,
             wheel_speed_floor: true,
@@ -387,7 +387,11 @@ mod tests {
     #[test]
     fn held_reading_bounds_the_wheel_speed() {
         let m = BenchModel::default();
-        let mut obs = Observer::new(&m, &ObserverParams::default());
+        let params = ObserverParams {
+            wheel_notches: 48,
+            ..ObserverParams::default()
+        };
+        let mut obs = Observer::new(&m, &params);
         let pitch = std::f64::consts::TAU / 48.0;
         obs.update(Some(20.0), Some(0.0), 0.01);
         obs.update(Some(19.0), Some(0.0), 0.01);

@@ -62,7 +62,7 @@ fn user_road_block_replaces_the_shipped_one() {
     for (name, mf) in [
         ("ice", "[0.25 0.35 0.45]"),
         ("snow", "[0.35 0.45 0.55]"),
-        ("wet", "[0.45 0.55 0.65]"),
+        ("wet", "[0.52 0.62 0.72]"),
         ("dry", "[0.55 0.7 0.85]"),
     ] {
         text = text.replace(

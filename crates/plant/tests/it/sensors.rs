@@ -15,7 +15,7 @@ fn config(sensors: SensorParams) -> BenchConfig {
 
 #[test]
 fn free_rolling_wheel_speed_is_exact_by_period_timing() {
-    // A 10-ms notch count at 97 rad/s with 48 notches would quantise in steps of 13 rad/s;
+    // A 10-ms notch count at 97 rad/s with 100 notches would quantise in steps of 6.3 rad/s;
     // period timing reads the speed to round-off.
     let s = SensorParams {
         notch_jitter_s: 0.0,
@@ -46,7 +46,7 @@ fn reading_updates_only_at_notches_so_latency_grows_as_the_wheel_slows() {
     let iw = c.params.wheel_inertia_kg_m2;
     let pressure = bar_to_pa(8.0);
     let alpha = kb * pressure / iw; // rad/s²
-    let pitch = TAU / 48.0;
+    let pitch = TAU / f64::from(s.wheel_notches);
     let mut b = Bench::new(c).unwrap();
     let mut prev_reading = f64::NAN;
     let mut updates = 0;

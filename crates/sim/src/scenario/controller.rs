@@ -33,25 +33,32 @@ pub(crate) fn default_config(
     kind: ControllerKind,
     bench: &BenchParams,
     control_period_s: f64,
+    wheel_notches: u32,
 ) -> ControllerConfig {
     let model = bench_model(bench);
     let mut c = ControllerConfig::default_for(kind);
+    // The controllers' estimators know the disc they read (an ECU knows its tone wheel): the
+    // scenario's `sensors.wheel_notches`, unless `[controller]` sets `wheel_notches` itself.
     match &mut c {
         ControllerConfig::PaperFuzzy(p) => {
             p.model = model;
             p.sample_time_s = control_period_s;
+            p.wheel_notches = wheel_notches;
         }
         ControllerConfig::BangBang(p) => {
             p.model = model;
             p.sample_time_s = control_period_s;
+            p.estimator.wheel_notches = wheel_notches;
         }
         ControllerConfig::Pi(p) => {
             p.model = model;
             p.sample_time_s = control_period_s;
+            p.estimator.wheel_notches = wheel_notches;
         }
         ControllerConfig::Bosch(p) => {
             p.model = model;
             p.sample_time_s = control_period_s;
+            p.estimator.wheel_notches = wheel_notches;
         }
         ControllerConfig::Oracle(p) => {
             p.model = model;
@@ -167,6 +174,7 @@ pub(crate) fn config(
     raw: Option<&Sp<Table>>,
     bench: &BenchParams,
     control_period_s: f64,
+    wheel_notches: u32,
     base_dir: &Path,
 ) -> Option<ControllerConfig> {
     let Some(table) = raw else {
@@ -174,6 +182,7 @@ pub(crate) fn config(
             ControllerKind::PaperFuzzy,
             bench,
             control_period_s,
+            wheel_notches,
         ));
     };
     let kind_entry = table.get_ref().iter().find(|(k, _)| k.get_ref() == "kind");
@@ -200,7 +209,7 @@ pub(crate) fn config(
             }
         }
     };
-    let mut c = default_config(kind, bench, control_period_s);
+    let mut c = default_config(kind, bench, control_period_s, wheel_notches);
     for (k, v) in table.get_ref() {
         let key = k.get_ref().as_str();
         if key == "kind" {
@@ -298,9 +307,31 @@ fn paper_key(
         "engage_slip" => num!(p, key, v, x.engage_slip, 0.0, 1.0),
         "engage_decel_mps2" => num!(p, key, v, x.engage_decel_mps2, 0.0, 1e4),
         "slope_min_slip_delta" => num!(p, key, v, x.slope_min_slip_delta, 0.0, 1.0),
-        "wheel_speed_floor" => {
+        "freeze_wheel_speed_mps" => num!(p, key, v, x.freeze_wheel_speed_mps, 0.0, 100.0),
+        "slip_rate_limit_per_s" => num!(p, key, v, x.slip_rate_limit_per_s, 0.0, 1e4),
+        "cap_mu_decay_per_s" => num!(p, key, v, x.cap_mu_decay_per_s, 0.0, 1e4),
+        "wheel_notches" => {
+            if let Some(n) = number(p, key, v, 0.0, 10000.0) {
+                x.wheel_notches = n.round() as u32;
+            }
+        }
+        "pressure_zero_settle_samples" => {
+            if let Some(n) = number(p, key, v, 0.0, 1e6) {
+                x.pressure_zero_settle_samples = n.round() as u32;
+            }
+        }
+        "free_rolling_samples" => {
+            if let Some(n) = number(p, key, v, 0.0, 1e6) {
+                x.free_rolling_samples = n.round() as u32;
+            }
+        }
+        "wheel_speed_floor" | "skip_stale_readings" | "pressure_average" => {
             if let Some(b) = boolean(p, key, v) {
-                x.wheel_speed_floor = b;
+                match key {
+                    "wheel_speed_floor" => x.wheel_speed_floor = b,
+                    "skip_stale_readings" => x.skip_stale_readings = b,
+                    _ => x.pressure_average = b,
+                }
             }
         }
         "rls" => {

@@ -40,6 +40,10 @@ use error::{LineIndex, Problems};
 pub use error::{Problem, ScenarioError};
 use raw::{Num, Points, RawScenario, Sp};
 
+/// A rate limit high enough never to bind (1e12 Pa/s: 100 bar per microsecond), for the simplified
+/// model.
+const UNLIMITED_RATE_PA_PER_S: f64 = 1.0e12;
+
 /// The scenario schema version this crate reads.
 pub const SCHEMA_VERSION: i64 = 1;
 
@@ -200,17 +204,35 @@ impl Scenario {
     pub fn with_controller(&self, kind: ControllerKind) -> Scenario {
         let mut s = self.clone();
         if controller::kind_of(&s.controller) != kind {
-            s.controller = controller::default_config(kind, &s.bench, s.control_period_s);
+            s.controller = controller::default_config(
+                kind,
+                &s.bench,
+                s.control_period_s,
+                s.sensors.wheel_notches,
+            );
         }
         s
     }
 
-    /// The "simulated" simplified bench of the paper's Fig. 13: ideal brake (no hydraulics) and ideal
-    /// sensors (no noise, no quantisation), everything else unchanged.
+    /// The "simulated" simplified bench of the paper's Fig. 13: the model a controller is designed
+    /// on. Ideal sensors (no noise, no quantisation) and the valve as a plain first-order lag (the
+    /// scenario's τ, without dead time or rate limits); an ideal brake stays ideal; everything else
+    /// unchanged.
+    ///
+    /// Why keep the lag: with no lag at all the paper's pressure block, an absolute relay-like map
+    /// of (e, de), flips the command between ~0 and ~80 bar every sample and that model no longer
+    /// resembles the bench it stands for.
     #[must_use]
     pub fn simplified(&self) -> Scenario {
         let mut s = self.clone();
-        s.brake = BrakeModel::Ideal;
+        if let BrakeModel::Hydraulic(h) = s.brake {
+            s.brake = BrakeModel::Hydraulic(HydraulicParams {
+                dead_time_s: 0.0,
+                time_constant_s: h.time_constant_s,
+                rise_rate_pa_per_s: UNLIMITED_RATE_PA_PER_S,
+                fall_rate_pa_per_s: UNLIMITED_RATE_PA_PER_S,
+            });
+        }
         s.sensors.ideal = true;
         s
     }
@@ -522,6 +544,7 @@ fn validate(
         raw.controller.as_ref(),
         &bench,
         control_period_s,
+        sensors.wheel_notches,
         base_dir,
     );
 
