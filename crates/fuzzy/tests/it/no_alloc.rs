@@ -52,8 +52,16 @@ fn eval_into_does_not_allocate() {
         "sugeno_wtaver",
         "sugeno_wtsum",
         "no_rule_fired",
+        "or_sum_multi",
+        "random_101",
     ] {
         let fis = Fis::from_path(&dir.join(format!("{stem}.fis"))).unwrap();
+        // Odd sample counts too: the buffers follow the system's number of points.
+        let fis = if stem == "allmf_centroid" {
+            fis.with_points(51)
+        } else {
+            fis
+        };
         let mut scratch = fis.scratch();
         let n_in = fis.inputs().len();
         let mut x = vec![0.0; n_in];
