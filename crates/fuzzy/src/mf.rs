@@ -368,7 +368,10 @@ impl MembershipFn {
                 (1.0 / (1.0 + (-a1 * (x - c1)).exp())) / (1.0 + (-a2 * (x - c2)).exp())
             }
             Self::Pimf { a, b, c, d } => {
-                if x <= a {
+                if a >= b || c >= d {
+                    // Degenerate feet: MATLAB's definition, smf(x, [a b]) · zmf(x, [c d]).
+                    Self::Smf { a, b }.eval(x) * Self::Zmf { a: c, b: d }.eval(x)
+                } else if x <= a {
                     0.0
                 } else if x <= (a + b) / 2.0 {
                     let t = (x - a) / (b - a);
@@ -536,6 +539,16 @@ mod tests {
         let z = mf("zmf", &[1.0, 3.0]);
         assert_eq!(z.eval(2.0), 0.5);
         assert_eq!(z.eval(3.5), 0.0);
+        let step = mf("pimf", &[1.0, 1.0, 3.0, 3.0]);
+        assert_eq!(
+            (
+                step.eval(0.9),
+                step.eval(1.0),
+                step.eval(3.0),
+                step.eval(3.1)
+            ),
+            (0.0, 1.0, 1.0, 0.0)
+        );
         let p = mf("pimf", &[0.0, 2.0, 4.0, 6.0]);
         assert_eq!(p.eval(1.0), 0.5);
         assert_eq!(p.eval(3.0), 1.0);
