@@ -62,8 +62,9 @@ pub struct ObserverParams {
     /// off (the `pi` baseline coasted at 4 m/s on ice this way). 0 = off. Default 10 (0.1 s).
     pub free_rolling_samples: u32,
     /// If `true`, v̂ is raised to the wheel's circumferential speed ω·re whenever it falls below it
-    /// (a braked wheel never runs faster than the belt). Not in the paper; it stops a µ̂ that is too
-    /// high from dragging v̂ below the wheel. Default `true`.
+    /// (a braked wheel never runs faster than the belt), using the lower of the last two readings
+    /// so that a single noisy reading cannot latch v̂ high. Not in the paper; it stops a µ̂ that is
+    /// too high from dragging v̂ below the wheel. Default `true`.
     pub wheel_speed_floor: bool,
 }
 
@@ -331,7 +332,11 @@ impl Observer {
         // 2. Belt speed (eq. 6), TM = 0.
         self.belt.update(mu, 0.0, dt_s);
         if let (true, Some(omega)) = (self.params.wheel_speed_floor, omega_rad_s) {
-            self.belt.raise_to(omega * re);
+            // The lower of the last two readings: one reading that timing jitter pushed high
+            // (±0.4 % per notch interval at speed) must not latch into v̂, which eq. 6 never
+            // brings back down.
+            let floor_omega = self.prev_omega_rad_s.map_or(omega, |prev| omega.min(prev));
+            self.belt.raise_to(floor_omega * re);
         }
         let free = matches!(pressure_pa, Some(p) if p < FREE_ROLLING_PRESSURE_PA)
             && (wheel_accel_rad_s2 * re).abs() <= FREE_ROLLING_ACCEL_MPS2;
