@@ -35,7 +35,7 @@ pub struct RunArgs {
     /// Overrides the scenario's controller: none, paper-fuzzy, bang-bang, pi, bosch, oracle.
     #[arg(long)]
     pub controller: Option<String>,
-    /// Output folder (default: out/<scenario name>).
+    /// Output folder (default: out/NAME, NAME being the scenario's name).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Skip the plots (and the run of the simplified model they show beside the bench).
@@ -51,7 +51,7 @@ pub struct CompareArgs {
     /// Controllers to compare, comma-separated (e.g. paper-fuzzy,bosch,oracle).
     #[arg(long, value_delimiter = ',', required = true)]
     pub controllers: Vec<String>,
-    /// Output folder (default: out/<scenario name>-compare).
+    /// Output folder (default: out/NAME-compare, NAME being the scenario's name).
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
