@@ -130,7 +130,7 @@ pub(crate) struct PaperTest {
     pub stem: String,
     /// The "real" bench.
     pub real: Outcome,
-    /// The "simulated" simplified model (ideal brake and sensors).
+    /// The "simulated" simplified model (ideal sensors, first-order valve lag only).
     pub simulated: Outcome,
     /// Every controller on the same bench and scenario.
     pub controllers: Vec<Summary>,
@@ -280,7 +280,7 @@ pub(crate) fn paper_report(tests: &[PaperTest]) -> Report {
         md,
         "Every test starts at 27.2 m/s with the driver's full pressure from t = 0. \"Real\" is the \
          full bench model (hydraulic valve, notched-disc wheel sensor, noisy pressure sensor); \
-         \"simulated\" is the simplified model (ideal brake and sensors) run with the same \
+         \"simulated\" is the simplified model (ideal sensors; the valve as a plain first-order lag, without dead time or rate limits) run with the same \
          controller; \"estimated\" is the controller's eq.-6 belt-speed estimate. The model's \
          numbers are a reconstruction (MODEL.md): the paper's tables were lost.\n"
     );
