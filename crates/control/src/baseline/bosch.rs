@@ -2,7 +2,7 @@
 
 use absbench_core::{BrakeCommand, Controller, Measurement, Signals, fault, units::BAR_TO_PA};
 
-use super::modulating;
+use super::{SlipRateCap, modulating};
 use crate::error::{ControlError, check_non_negative, check_positive, check_range};
 use crate::estimate::{Observer, ObserverParams};
 use crate::input::InputGuard;
@@ -41,6 +41,25 @@ pub struct BoschParams {
     /// Below this estimated belt speed the driver's demand passes straight through, m/s.
     /// Default 3 m/s.
     pub cutout_speed_mps: f64,
+    /// Low-µ adaptation: a re-application step is at most this fraction of the lock pressure
+    /// learned at the last dump (the pressure held when the wheel ran past λ1), so that on ice
+    /// (lock ≈ 3 bar) a step is a fraction of a bar, not 5 bar. 1 = steps of `step_pa` only.
+    /// Default 0.1.
+    pub step_lock_fraction: f64,
+    /// Above the learned lock pressure, stepped re-application slows down by this factor (more
+    /// samples between steps): the wheel went unstable there last cycle. The steps go on (µ may
+    /// have risen). Default 4.
+    pub above_lock_slowdown: u32,
+    /// The learned lock pressure is forgotten after this long without a dump, s (the surface may
+    /// have changed: after a jump from ice to asphalt, steps of a tenth of the ice lock pressure
+    /// would take seconds to reach the new level). Default 0.15 s.
+    pub lock_memory_s: f64,
+    /// Slip-rate cap ṡ_max, 1/s (0 = off): the command never exceeds
+    /// `P̂_hold + ṡ_max·Iw·v̂/(re·KB)` (the paper controller's guard, see the module docs).
+    /// Default 7 /s.
+    pub slip_rate_limit_per_s: f64,
+    /// Decay of the cap's µ̂ peak-hold, 1/s. Default 0.5 /s.
+    pub cap_mu_decay_per_s: f64,
 }
 
 impl Default for BoschParams {
@@ -58,6 +77,11 @@ impl Default for BoschParams {
             step_pa: 5.0 * BAR_TO_PA,
             step_interval_samples: 2,
             cutout_speed_mps: 3.0,
+            step_lock_fraction: 0.1,
+            above_lock_slowdown: 4,
+            lock_memory_s: 0.15,
+            slip_rate_limit_per_s: 7.0,
+            cap_mu_decay_per_s: 0.5,
         }
     }
 }
@@ -110,6 +134,25 @@ impl BoschParams {
             });
         }
         check_non_negative(C, "cutout_speed_mps", self.cutout_speed_mps)?;
+        check_range(
+            C,
+            "step_lock_fraction",
+            self.step_lock_fraction,
+            1e-6,
+            1.0,
+            "must be in [1e-6, 1]",
+        )?;
+        if self.above_lock_slowdown == 0 {
+            return Err(ControlError::InvalidParam {
+                controller: C,
+                field: "above_lock_slowdown",
+                value: 0.0,
+                reason: "must be >= 1",
+            });
+        }
+        check_positive(C, "lock_memory_s", self.lock_memory_s)?;
+        check_non_negative(C, "slip_rate_limit_per_s", self.slip_rate_limit_per_s)?;
+        check_non_negative(C, "cap_mu_decay_per_s", self.cap_mu_decay_per_s)?;
         Ok(())
     }
 }
@@ -188,6 +231,11 @@ pub struct Bosch {
     phase: BoschPhase,
     command_pa: Option<f64>,
     samples_since_step: u32,
+    /// Pressure held when the wheel last ran past λ1 (learned lock level), Pa; ∞ until learned.
+    lock_pa: f64,
+    /// Time since the lock level was learned, s.
+    lock_age_s: f64,
+    cap: SlipRateCap,
 }
 
 impl Bosch {
@@ -205,6 +253,9 @@ impl Bosch {
             phase: BoschPhase::Build,
             command_pa: None,
             samples_since_step: 0,
+            lock_pa: f64::INFINITY,
+            lock_age_s: 0.0,
+            cap: SlipRateCap::default(),
         })
     }
 
@@ -227,6 +278,7 @@ impl Bosch {
         let below_minus_a = accel_mps2 < -p.decel_threshold_mps2;
         use BoschPhase as B;
         let beyond_slip = slip > p.slip_threshold;
+        let previous = self.phase;
         self.phase = match self.phase {
             B::Build if below_minus_a => B::HoldDecel,
             B::HoldDecel if beyond_slip => B::Dump,
@@ -234,7 +286,9 @@ impl Bosch {
             B::Dump if !below_minus_a && (!beyond_slip || accel_mps2 > p.accel_threshold_mps2) => {
                 B::HoldAccel
             }
-            B::HoldAccel if accel_mps2 > p.high_accel_threshold_mps2 => B::BuildHigh,
+            B::HoldAccel if accel_mps2 > p.high_accel_threshold_mps2 && !beyond_slip => {
+                B::BuildHigh
+            }
             B::HoldAccel if accel_mps2 < p.accel_threshold_mps2 && beyond_slip => B::Dump,
             B::HoldAccel if accel_mps2 < p.accel_threshold_mps2 => B::Stepped,
             B::BuildHigh if accel_mps2 < p.high_accel_threshold_mps2 => B::HoldAccel,
@@ -243,6 +297,14 @@ impl Bosch {
             B::Stepped if held_pa >= ceiling => B::Build,
             other => other,
         };
+        self.lock_age_s += dt_s;
+        if self.phase == B::Dump && previous != B::Dump {
+            // The wheel ran past λ1 at this pressure: the lock level for the next re-application.
+            self.lock_pa = held_pa;
+            self.lock_age_s = 0.0;
+        } else if self.lock_age_s > p.lock_memory_s {
+            self.lock_pa = f64::INFINITY;
+        }
         if self.phase != B::Stepped {
             self.samples_since_step = 0;
         }
@@ -253,9 +315,19 @@ impl Bosch {
             B::BuildHigh => held_pa + p.build_rate_pa_per_s * dt_s,
             B::Stepped => {
                 self.samples_since_step += 1;
-                if self.samples_since_step >= p.step_interval_samples {
+                let interval = if held_pa >= self.lock_pa {
+                    p.step_interval_samples
+                        .saturating_mul(p.above_lock_slowdown)
+                } else {
+                    p.step_interval_samples
+                };
+                if self.samples_since_step >= interval {
                     self.samples_since_step = 0;
-                    held_pa + p.step_pa
+                    // Never below step_lock_fraction·step_pa, so that a lock level learned near
+                    // 0 cannot stall the re-application.
+                    let step = (p.step_lock_fraction * self.lock_pa)
+                        .clamp(p.step_lock_fraction * p.step_pa, p.step_pa);
+                    held_pa + step
                 } else {
                     held_pa
                 }
@@ -276,6 +348,9 @@ impl Controller for Bosch {
         self.phase = BoschPhase::Build;
         self.command_pa = None;
         self.samples_since_step = 0;
+        self.lock_pa = f64::INFINITY;
+        self.lock_age_s = 0.0;
+        self.cap.reset();
     }
 
     fn step(&mut self, meas: &Measurement, dt_s: f64, signals: &mut Signals) -> BrakeCommand {
@@ -288,7 +363,23 @@ impl Controller for Bosch {
             fault_flags |= fault::ESTIMATE_RESET;
         }
         let ceiling = input.ceiling_pa;
-        let held = self.command_pa.map_or(ceiling, |c| c.min(ceiling));
+        let mut held = self.command_pa.map_or(ceiling, |c| c.min(ceiling));
+        if self.phase == BoschPhase::Build
+            && let Some(measured_pa) = input.pressure_pa
+        {
+            // Holding means closing the inlet valve: the caliper keeps what it has reached, not
+            // the demand it was still rising towards.
+            held = held.min(measured_pa.max(0.0));
+        }
+        let p = &self.params;
+        let cap = self.cap.update(
+            &p.model,
+            obs.mu,
+            obs.belt_speed_mps,
+            p.slip_rate_limit_per_s,
+            p.cap_mu_decay_per_s,
+            input.dt_s,
+        );
         let accel_mps2 = obs.wheel_accel_rad_s2 * self.params.model.rolling_radius_m;
         let command = if input.omega_rad_s.is_none() || !obs.initialised {
             held
@@ -296,7 +387,7 @@ impl Controller for Bosch {
             self.phase = BoschPhase::Build;
             ceiling
         } else if accel_mps2.is_finite() {
-            self.advance(accel_mps2, obs.slip, held, ceiling, input.dt_s)
+            self.advance(accel_mps2, obs.slip, held, ceiling.min(cap), input.dt_s)
         } else {
             // First valid sample after a gap: no acceleration yet.
             held

@@ -26,3 +26,45 @@ pub(crate) fn modulating(command_pa: f64, ceiling_pa: f64) -> f64 {
         0.0
     }
 }
+
+/// The slip-rate cap the baselines share with the paper's controller (a guard, not a control law;
+/// see `PaperFuzzyParams::slip_rate_limit_per_s`): the command is capped at
+/// `P̂ + ṡ_max·Iw·v̂/(re·KB)` with `P̂ = µ̂_hold·Fz·re/KB`, the pressure the estimated friction
+/// balances. A pressure excess ΔP over P̂ drives the slip at `ṡ = re·KB·ΔP/(Iw·v)`, so the cap
+/// bounds how fast any law can push the wheel towards lock; the allowance shrinks with v̂, where
+/// the slip loop's gain (∝ 1/v) is highest. µ̂_hold is a peak-hold of µ̂ decaying at
+/// `mu_decay_per_s` (µ̂ dips each time the slip swings low in a cycle).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct SlipRateCap {
+    mu_hold: f64,
+}
+
+impl SlipRateCap {
+    /// Updates the peak-hold with this sample's µ̂ and returns the cap, Pa (`+∞` when
+    /// `limit_per_s` is 0: off).
+    pub(crate) fn update(
+        &mut self,
+        model: &crate::model::BenchModel,
+        mu: f64,
+        belt_speed_mps: f64,
+        limit_per_s: f64,
+        mu_decay_per_s: f64,
+        dt_s: f64,
+    ) -> f64 {
+        if mu.is_finite() {
+            self.mu_hold = mu.max(self.mu_hold - mu_decay_per_s * dt_s);
+        }
+        if limit_per_s > 0.0 {
+            model.balance_pressure_pa(self.mu_hold)
+                + limit_per_s * model.wheel_inertia_kg_m2 * belt_speed_mps.max(0.0)
+                    / (model.rolling_radius_m * model.brake_gain_nm_per_pa)
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Forgets the peak-hold.
+    pub(crate) fn reset(&mut self) {
+        self.mu_hold = 0.0;
+    }
+}

@@ -2,7 +2,7 @@
 
 use absbench_core::{BrakeCommand, Controller, Measurement, Signals, fault, units::BAR_TO_PA};
 
-use super::modulating;
+use super::{SlipRateCap, modulating};
 use crate::error::{ControlError, check_non_negative, check_range};
 use crate::estimate::{Observer, ObserverParams};
 use crate::input::InputGuard;
@@ -26,6 +26,22 @@ pub struct PiParams {
     /// Below this estimated belt speed the driver's demand passes straight through, m/s.
     /// Default 3 m/s.
     pub cutout_speed_mps: f64,
+    /// Integrator reset: while ŝ exceeds this, the integrator is lowered to the pressure the
+    /// estimated friction balances, P̂ = µ̂·Fz·re/KB (if it is above it). The slip has run away
+    /// past any sensible reference; integrating the error would take hundreds of ms to unwind
+    /// the pressure that caused it (the start of a stop with a full demand, a jump to lower µ).
+    /// 1 = off. Default 0.2.
+    pub reset_slip: f64,
+    /// Slip-rate cap ṡ_max, 1/s (0 = off): the command never exceeds
+    /// `P̂_hold + ṡ_max·Iw·v̂/(re·KB)` (the paper controller's guard, see the module docs).
+    /// Default 7 /s.
+    pub slip_rate_limit_per_s: f64,
+    /// Decay of the cap's µ̂ peak-hold, 1/s. Default 0.5 /s.
+    pub cap_mu_decay_per_s: f64,
+    /// Gain scheduling: if > 0, Kp and Ki are scaled by `min(v̂ / this, 1)` (the slip loop's gain
+    /// grows as 1/v, so fixed gains tuned at speed make the loop oscillate at low speed), m/s.
+    /// 0 = fixed gains. Default 0.
+    pub gain_speed_ref_mps: f64,
 }
 
 impl Default for PiParams {
@@ -38,6 +54,10 @@ impl Default for PiParams {
             kp_pa: 100.0 * BAR_TO_PA,
             ki_pa_per_s: 1000.0 * BAR_TO_PA,
             cutout_speed_mps: 3.0,
+            reset_slip: 0.2,
+            slip_rate_limit_per_s: 7.0,
+            cap_mu_decay_per_s: 0.5,
+            gain_speed_ref_mps: 0.0,
         }
     }
 }
@@ -64,6 +84,17 @@ impl PiParams {
         check_non_negative(C, "kp_pa", self.kp_pa)?;
         check_non_negative(C, "ki_pa_per_s", self.ki_pa_per_s)?;
         check_non_negative(C, "cutout_speed_mps", self.cutout_speed_mps)?;
+        check_range(
+            C,
+            "reset_slip",
+            self.reset_slip,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
+        check_non_negative(C, "slip_rate_limit_per_s", self.slip_rate_limit_per_s)?;
+        check_non_negative(C, "cap_mu_decay_per_s", self.cap_mu_decay_per_s)?;
+        check_non_negative(C, "gain_speed_ref_mps", self.gain_speed_ref_mps)?;
         Ok(())
     }
 }
@@ -96,6 +127,7 @@ pub struct Pi {
     integral_pa: Option<f64>,
     command_pa: Option<f64>,
     prev_error: Option<f64>,
+    cap: SlipRateCap,
 }
 
 impl Pi {
@@ -113,6 +145,7 @@ impl Pi {
             integral_pa: None,
             command_pa: None,
             prev_error: None,
+            cap: SlipRateCap::default(),
         })
     }
 }
@@ -128,6 +161,7 @@ impl Controller for Pi {
         self.integral_pa = None;
         self.command_pa = None;
         self.prev_error = None;
+        self.cap.reset();
     }
 
     fn step(&mut self, meas: &Measurement, dt_s: f64, signals: &mut Signals) -> BrakeCommand {
@@ -144,24 +178,42 @@ impl Controller for Pi {
         let derror = self.prev_error.map_or(0.0, |p| error - p);
         self.prev_error = Some(error);
         let valid = input.omega_rad_s.is_some() && obs.initialised;
+        let p = &self.params;
+        let cap = self.cap.update(
+            &p.model,
+            obs.mu,
+            obs.belt_speed_mps,
+            p.slip_rate_limit_per_s,
+            p.cap_mu_decay_per_s,
+            input.dt_s,
+        );
         let command = if !valid {
             self.command_pa.map_or(ceiling, |c| c.min(ceiling))
         } else if obs.belt_speed_mps < self.params.cutout_speed_mps {
             self.integral_pa = Some(ceiling);
             ceiling
         } else {
-            let integral = self.integral_pa.unwrap_or(ceiling);
-            let proportional = self.params.kp_pa * error;
+            let upper = ceiling.min(cap);
+            let mut integral = self.integral_pa.unwrap_or(ceiling).min(upper);
+            if obs.slip > p.reset_slip {
+                integral = integral.min(p.model.balance_pressure_pa(obs.mu));
+            }
+            let scale = if p.gain_speed_ref_mps > 0.0 {
+                (obs.belt_speed_mps / p.gain_speed_ref_mps).min(1.0)
+            } else {
+                1.0
+            };
+            let proportional = scale * p.kp_pa * error;
             let unsat = proportional + integral;
-            let saturated_high = unsat >= ceiling && error > 0.0;
+            let saturated_high = unsat >= upper && error > 0.0;
             let saturated_low = unsat <= 0.0 && error < 0.0;
             let integral = if saturated_high || saturated_low {
                 integral
             } else {
-                integral + self.params.ki_pa_per_s * error * input.dt_s
+                integral + scale * p.ki_pa_per_s * error * input.dt_s
             };
             self.integral_pa = Some(integral);
-            (proportional + integral).clamp(0.0, ceiling)
+            (proportional + integral).clamp(0.0, upper)
         };
         if valid {
             self.command_pa = Some(command);

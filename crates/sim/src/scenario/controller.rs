@@ -234,6 +234,10 @@ pub(crate) fn config(
                     "slip_ref" => num!(p, key, v, x.slip_ref, 0.0, 1.0),
                     "kp_bar" => num_scaled!(p, key, v, x.kp_pa, 0.0, 1e6, b),
                     "ki_bar_per_s" => num_scaled!(p, key, v, x.ki_pa_per_s, 0.0, 1e8, b),
+                    "reset_slip" => num!(p, key, v, x.reset_slip, 0.0, 1.0),
+                    "slip_rate_limit_per_s" => num!(p, key, v, x.slip_rate_limit_per_s, 0.0, 1e4),
+                    "cap_mu_decay_per_s" => num!(p, key, v, x.cap_mu_decay_per_s, 0.0, 1e4),
+                    "gain_speed_ref_mps" => num!(p, key, v, x.gain_speed_ref_mps, 0.0, 100.0),
                     _ => break 'k false,
                 }
                 true
@@ -260,6 +264,15 @@ pub(crate) fn config(
                             x.step_interval_samples = n.round() as u32;
                         }
                     }
+                    "step_lock_fraction" => num!(p, key, v, x.step_lock_fraction, 1e-6, 1.0),
+                    "lock_memory_s" => num!(p, key, v, x.lock_memory_s, 1e-6, 1e4),
+                    "above_lock_slowdown" => {
+                        if let Some(n) = number(p, key, v, 1.0, 1000.0) {
+                            x.above_lock_slowdown = n.round() as u32;
+                        }
+                    }
+                    "slip_rate_limit_per_s" => num!(p, key, v, x.slip_rate_limit_per_s, 0.0, 1e4),
+                    "cap_mu_decay_per_s" => num!(p, key, v, x.cap_mu_decay_per_s, 0.0, 1e4),
                     _ => break 'k false,
                 }
                 true
