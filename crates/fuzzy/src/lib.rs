@@ -9,7 +9,7 @@
 //! - Membership functions ([`MembershipFn`]): every MATLAB built-in (`trimf`, `trapmf`,
 //!   `gaussmf`, `gauss2mf`, `gbellmf`, `sigmf`, `dsigmf`, `psigmf`, `pimf`, `smf`, `zmf`) and the
 //!   Sugeno outputs `constant` and `linear`.
-//! - Methods: AND `min`/`prod`, OR `max`/`probor`, implication `min`/`prod`, aggregation
+//! - Methods: AND `min`/`prod`, OR `max`/`probor`/`sum`, implication `min`/`prod`, aggregation
 //!   `max`/`sum`/`probor`, defuzzification `centroid`/`bisector`/`mom`/`som`/`lom` (Mamdani) and
 //!   `wtaver`/`wtsum` (Sugeno).
 //!
