@@ -197,7 +197,7 @@ impl Fis {
             error: Box::new(error),
         };
         let text = parse::decode(&bytes).map_err(wrap)?;
-        Self::parse(text).map_err(wrap)
+        Self::parse(&text).map_err(wrap)
     }
 
     /// The system as MATLAB `.fis` text; `Fis::parse(&fis.to_fis_string()) == Ok(fis)`.

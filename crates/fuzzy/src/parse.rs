@@ -5,6 +5,8 @@
 //! `Version=`, unknown keys ignored), strict in what it means: every count is checked, every
 //! number must be a finite number, and every error names the line.
 
+use std::borrow::Cow;
+
 use crate::{
     AggMethod, AndMethod, Connection, DefuzzMethod, FisError, FisParts, FisType, ImpMethod,
     MembershipFn, MfError, OrMethod, Rule, Term, Variable,
@@ -13,17 +15,27 @@ use crate::{
 /// Largest count accepted for NumInputs / NumOutputs / NumMFs / NumRules.
 const MAX_COUNT: usize = 100_000;
 
-/// Bytes → text: rejects invalid UTF-8 (binary files), naming the line.
-pub(crate) fn decode(bytes: &[u8]) -> Result<&str, FisError> {
+/// Bytes → text. UTF-8 as is; other text (old MATLAB files written in Latin-1 / Windows-1252,
+/// e.g. accented term names) is read as Latin-1; anything with control bytes (a binary file) is
+/// rejected, naming the line of the first offending byte.
+pub(crate) fn decode(bytes: &[u8]) -> Result<Cow<'_, str>, FisError> {
     match std::str::from_utf8(bytes) {
-        Ok(t) => Ok(t),
+        Ok(t) => Ok(Cow::Borrowed(t)),
         Err(e) => {
-            let at = e.valid_up_to();
-            let line = bytes[..at].iter().filter(|&&b| b == b'\n').count() + 1;
-            Err(FisError::parse(
-                line,
-                format!("not a text file (invalid utf-8 at byte {at})"),
-            ))
+            let bad = bytes.iter().position(|&b| {
+                (b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r' | 0x0c)) || b == 0x7f
+            });
+            match bad {
+                None => Ok(Cow::Owned(bytes.iter().map(|&b| char::from(b)).collect())),
+                Some(at) => {
+                    let at = at.min(e.valid_up_to());
+                    let line = bytes[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+                    Err(FisError::parse(
+                        line,
+                        format!("not a text file (binary or invalid utf-8 data at byte {at})"),
+                    ))
+                }
+            }
         }
     }
 }
@@ -791,6 +803,20 @@ MF1='cheap':'trimf',[0 5 10]\r\nMF2='average':'trimf',[10 15 20]\r\nMF3='generou
                 .or_method,
             OrMethod::Sum
         );
+    }
+
+    #[test]
+    fn latin1_text_is_read_binary_is_not() {
+        let latin1: Vec<u8> = TIPPER
+            .replace("'poor'", "'m\u{e4}\u{df}ig'")
+            .chars()
+            .map(|c| c as u8)
+            .collect();
+        assert!(std::str::from_utf8(&latin1).is_err());
+        let p = parse(&decode(&latin1).unwrap()).unwrap();
+        assert_eq!(p.inputs[0].terms[0].name, "m\u{e4}\u{df}ig");
+        let e = decode(b"[System]\nName='x'\n\xff\x01\x02").unwrap_err();
+        assert_eq!(e.line(), Some(3));
     }
 
     #[test]
