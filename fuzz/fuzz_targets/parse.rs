@@ -1,4 +1,4 @@
-//! Feeds arbitrary bytes to the `.fis` reader; whatever parses is evaluated (finite, infinite and
+//! Feeds arbitrary bytes to the `.fis` reader (`Fis::parse_bytes`: UTF-8, Latin-1 or binary); whatever parses is evaluated (finite, infinite and
 //! NaN inputs) and must survive a write/parse round trip unchanged.
 #![no_main]
 
@@ -6,10 +6,7 @@ use absbench_fuzzy::Fis;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else {
-        return;
-    };
-    let Ok(fis) = Fis::parse(text) else {
+    let Ok(fis) = Fis::parse_bytes(data) else {
         return;
     };
     let n = fis.inputs().len();

@@ -182,6 +182,16 @@ impl Fis {
         Self::new(parts)
     }
 
+    /// Parses the raw bytes of a `.fis` file: UTF-8, or Latin-1 for other text; binary data
+    /// (control bytes, invalid UTF-8 with them) is an error naming its line.
+    ///
+    /// # Errors
+    /// As [`Fis::parse`], plus binary input.
+    pub fn parse_bytes(bytes: &[u8]) -> Result<Self, FisError> {
+        let text = parse::decode(bytes)?;
+        Self::parse(&text)
+    }
+
     /// Reads and parses a `.fis` file.
     ///
     /// # Errors
@@ -196,8 +206,7 @@ impl Fis {
             path: path.to_path_buf(),
             error: Box::new(error),
         };
-        let text = parse::decode(&bytes).map_err(wrap)?;
-        Self::parse(&text).map_err(wrap)
+        Self::parse_bytes(&bytes).map_err(wrap)
     }
 
     /// The system as MATLAB `.fis` text; `Fis::parse(&fis.to_fis_string()) == Ok(fis)`.
