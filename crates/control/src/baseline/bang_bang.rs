@@ -2,7 +2,7 @@
 
 use absbench_core::{BrakeCommand, Controller, Measurement, Signals, fault, units::BAR_TO_PA};
 
-use super::modulating;
+use super::{SlipRateCap, modulating};
 use crate::error::{ControlError, check_non_negative, check_positive, check_range};
 use crate::estimate::{Observer, ObserverParams};
 use crate::input::InputGuard;
@@ -24,6 +24,16 @@ pub struct BangBangParams {
     /// Below this estimated belt speed the driver's demand passes straight through, m/s.
     /// Default 3 m/s.
     pub cutout_speed_mps: f64,
+    /// Slip-rate cap ṡ_max, 1/s (0 = off): the command never exceeds
+    /// `P̂_hold + ṡ_max·Iw·v̂/(re·KB)` (the paper controller's guard, see the module docs).
+    /// Default 3 /s: tighter than the other controllers' 7 /s, because the law itself pushes
+    /// the pressure up at the full rate whenever ŝ < 0.2, on every surface.
+    pub slip_rate_limit_per_s: f64,
+    /// Decay of the cap's µ̂ peak-hold, 1/s. Default 0.5 /s.
+    pub cap_mu_decay_per_s: f64,
+    /// The cap's µ̂ peak-hold is released to µ̂ while ŝ exceeds this (the wheel runs away: the
+    /// surface may have changed). 1 = never. Default 0.25 (the law's target is 0.2).
+    pub cap_release_slip: f64,
 }
 
 impl Default for BangBangParams {
@@ -35,6 +45,9 @@ impl Default for BangBangParams {
             slip_ref: 0.2,
             rate_pa_per_s: 1000.0 * BAR_TO_PA,
             cutout_speed_mps: 3.0,
+            slip_rate_limit_per_s: 3.0,
+            cap_mu_decay_per_s: 0.5,
+            cap_release_slip: 0.25,
         }
     }
 }
@@ -60,6 +73,16 @@ impl BangBangParams {
         check_range(C, "slip_ref", self.slip_ref, 0.0, 1.0, "must be in [0, 1]")?;
         check_positive(C, "rate_pa_per_s", self.rate_pa_per_s)?;
         check_non_negative(C, "cutout_speed_mps", self.cutout_speed_mps)?;
+        check_non_negative(C, "slip_rate_limit_per_s", self.slip_rate_limit_per_s)?;
+        check_non_negative(C, "cap_mu_decay_per_s", self.cap_mu_decay_per_s)?;
+        check_range(
+            C,
+            "cap_release_slip",
+            self.cap_release_slip,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
         Ok(())
     }
 }
@@ -88,6 +111,7 @@ pub struct BangBang {
     observer: Observer,
     command_pa: f64,
     prev_error: Option<f64>,
+    cap: SlipRateCap,
 }
 
 impl BangBang {
@@ -104,6 +128,7 @@ impl BangBang {
             observer: Observer::new(&params.model, &params.estimator),
             command_pa: 0.0,
             prev_error: None,
+            cap: SlipRateCap::default(),
         })
     }
 }
@@ -118,6 +143,7 @@ impl Controller for BangBang {
         self.observer.reset();
         self.command_pa = 0.0;
         self.prev_error = None;
+        self.cap.reset();
     }
 
     fn step(&mut self, meas: &Measurement, dt_s: f64, signals: &mut Signals) -> BrakeCommand {
@@ -134,6 +160,17 @@ impl Controller for BangBang {
         let derror = self.prev_error.map_or(0.0, |p| error - p);
         self.prev_error = Some(error);
         let valid = input.omega_rad_s.is_some() && obs.initialised;
+        let p = &self.params;
+        let cap = self.cap.update(
+            &p.model,
+            obs.mu,
+            obs.slip,
+            obs.belt_speed_mps,
+            p.slip_rate_limit_per_s,
+            p.cap_mu_decay_per_s,
+            p.cap_release_slip,
+            input.dt_s,
+        );
         if !valid {
             self.command_pa = self.command_pa.min(ceiling);
         } else if obs.belt_speed_mps < self.params.cutout_speed_mps {
@@ -146,7 +183,7 @@ impl Controller for BangBang {
             } else {
                 0.0
             };
-            self.command_pa = (self.command_pa + rate * input.dt_s).clamp(0.0, ceiling);
+            self.command_pa = (self.command_pa + rate * input.dt_s).clamp(0.0, ceiling.min(cap));
         }
         self.observer.note_command(self.command_pa);
         *signals = Signals {

@@ -60,6 +60,9 @@ pub struct BoschParams {
     pub slip_rate_limit_per_s: f64,
     /// Decay of the cap's µ̂ peak-hold, 1/s. Default 0.5 /s.
     pub cap_mu_decay_per_s: f64,
+    /// The cap's µ̂ peak-hold is released to µ̂ while ŝ exceeds this (the wheel runs away: the
+    /// surface may have changed). 1 = never. Default 0.3.
+    pub cap_release_slip: f64,
 }
 
 impl Default for BoschParams {
@@ -82,6 +85,7 @@ impl Default for BoschParams {
             lock_memory_s: 0.15,
             slip_rate_limit_per_s: 7.0,
             cap_mu_decay_per_s: 0.5,
+            cap_release_slip: 0.3,
         }
     }
 }
@@ -153,6 +157,14 @@ impl BoschParams {
         check_positive(C, "lock_memory_s", self.lock_memory_s)?;
         check_non_negative(C, "slip_rate_limit_per_s", self.slip_rate_limit_per_s)?;
         check_non_negative(C, "cap_mu_decay_per_s", self.cap_mu_decay_per_s)?;
+        check_range(
+            C,
+            "cap_release_slip",
+            self.cap_release_slip,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
         Ok(())
     }
 }
@@ -270,7 +282,8 @@ impl Bosch {
         &mut self,
         accel_mps2: f64,
         slip: f64,
-        held_pa: f64,
+        mut held_pa: f64,
+        measured_pa: Option<f64>,
         ceiling: f64,
         dt_s: f64,
     ) -> f64 {
@@ -297,6 +310,14 @@ impl Bosch {
             B::Stepped if held_pa >= ceiling => B::Build,
             other => other,
         };
+        if previous == B::Build
+            && self.phase != B::Build
+            && let Some(measured_pa) = measured_pa
+        {
+            // Holding means closing the inlet valve: the caliper keeps what it has reached, not
+            // the demand it was still rising towards.
+            held_pa = held_pa.min(measured_pa.max(0.0));
+        }
         self.lock_age_s += dt_s;
         if self.phase == B::Dump && previous != B::Dump {
             // The wheel ran past λ1 at this pressure: the lock level for the next re-application.
@@ -363,21 +384,16 @@ impl Controller for Bosch {
             fault_flags |= fault::ESTIMATE_RESET;
         }
         let ceiling = input.ceiling_pa;
-        let mut held = self.command_pa.map_or(ceiling, |c| c.min(ceiling));
-        if self.phase == BoschPhase::Build
-            && let Some(measured_pa) = input.pressure_pa
-        {
-            // Holding means closing the inlet valve: the caliper keeps what it has reached, not
-            // the demand it was still rising towards.
-            held = held.min(measured_pa.max(0.0));
-        }
+        let held = self.command_pa.map_or(ceiling, |c| c.min(ceiling));
         let p = &self.params;
         let cap = self.cap.update(
             &p.model,
             obs.mu,
+            obs.slip,
             obs.belt_speed_mps,
             p.slip_rate_limit_per_s,
             p.cap_mu_decay_per_s,
+            p.cap_release_slip,
             input.dt_s,
         );
         let accel_mps2 = obs.wheel_accel_rad_s2 * self.params.model.rolling_radius_m;
@@ -387,7 +403,14 @@ impl Controller for Bosch {
             self.phase = BoschPhase::Build;
             ceiling
         } else if accel_mps2.is_finite() {
-            self.advance(accel_mps2, obs.slip, held, ceiling.min(cap), input.dt_s)
+            self.advance(
+                accel_mps2,
+                obs.slip,
+                held,
+                input.pressure_pa,
+                ceiling.min(cap),
+                input.dt_s,
+            )
         } else {
             // First valid sample after a gap: no acceleration yet.
             held

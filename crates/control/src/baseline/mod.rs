@@ -33,7 +33,11 @@ pub(crate) fn modulating(command_pa: f64, ceiling_pa: f64) -> f64 {
 /// balances. A pressure excess ΔP over P̂ drives the slip at `ṡ = re·KB·ΔP/(Iw·v)`, so the cap
 /// bounds how fast any law can push the wheel towards lock; the allowance shrinks with v̂, where
 /// the slip loop's gain (∝ 1/v) is highest. µ̂_hold is a peak-hold of µ̂ decaying at
-/// `mu_decay_per_s` (µ̂ dips each time the slip swings low in a cycle).
+/// `mu_decay_per_s` (µ̂ dips each time the slip swings low in a cycle). While ŝ exceeds
+/// `release_slip` the wheel is running away: the hold is released to µ̂ itself (the µ̂ read at
+/// high slip is the friction of the surface the wheel is on now; after a jump to lower µ the hold
+/// would otherwise keep the old surface's pressure allowed for seconds) and the allowance is
+/// dropped, so the cap is `P̂ = µ̂·Fz·re/KB`: no pressure excess while the slip runs away.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct SlipRateCap {
     mu_hold: f64,
@@ -42,19 +46,29 @@ pub(crate) struct SlipRateCap {
 impl SlipRateCap {
     /// Updates the peak-hold with this sample's µ̂ and returns the cap, Pa (`+∞` when
     /// `limit_per_s` is 0: off).
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn update(
         &mut self,
         model: &crate::model::BenchModel,
         mu: f64,
+        slip: f64,
         belt_speed_mps: f64,
         limit_per_s: f64,
         mu_decay_per_s: f64,
+        release_slip: f64,
         dt_s: f64,
     ) -> f64 {
+        let running_away = slip > release_slip;
         if mu.is_finite() {
-            self.mu_hold = mu.max(self.mu_hold - mu_decay_per_s * dt_s);
+            self.mu_hold = if running_away {
+                mu
+            } else {
+                mu.max(self.mu_hold - mu_decay_per_s * dt_s)
+            };
         }
-        if limit_per_s > 0.0 {
+        if limit_per_s > 0.0 && running_away {
+            model.balance_pressure_pa(self.mu_hold)
+        } else if limit_per_s > 0.0 {
             model.balance_pressure_pa(self.mu_hold)
                 + limit_per_s * model.wheel_inertia_kg_m2 * belt_speed_mps.max(0.0)
                     / (model.rolling_radius_m * model.brake_gain_nm_per_pa)

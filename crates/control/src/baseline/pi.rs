@@ -38,6 +38,9 @@ pub struct PiParams {
     pub slip_rate_limit_per_s: f64,
     /// Decay of the cap's µ̂ peak-hold, 1/s. Default 0.5 /s.
     pub cap_mu_decay_per_s: f64,
+    /// The cap's µ̂ peak-hold is released to µ̂ while ŝ exceeds this (the wheel runs away: the
+    /// surface may have changed). 1 = never. Default 0.3.
+    pub cap_release_slip: f64,
     /// Gain scheduling: if > 0, Kp and Ki are scaled by `min(v̂ / this, 1)` (the slip loop's gain
     /// grows as 1/v, so fixed gains tuned at speed make the loop oscillate at low speed), m/s.
     /// 0 = fixed gains. Default 0.
@@ -57,6 +60,7 @@ impl Default for PiParams {
             reset_slip: 0.2,
             slip_rate_limit_per_s: 7.0,
             cap_mu_decay_per_s: 0.5,
+            cap_release_slip: 0.3,
             gain_speed_ref_mps: 0.0,
         }
     }
@@ -94,6 +98,14 @@ impl PiParams {
         )?;
         check_non_negative(C, "slip_rate_limit_per_s", self.slip_rate_limit_per_s)?;
         check_non_negative(C, "cap_mu_decay_per_s", self.cap_mu_decay_per_s)?;
+        check_range(
+            C,
+            "cap_release_slip",
+            self.cap_release_slip,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
         check_non_negative(C, "gain_speed_ref_mps", self.gain_speed_ref_mps)?;
         Ok(())
     }
@@ -182,9 +194,11 @@ impl Controller for Pi {
         let cap = self.cap.update(
             &p.model,
             obs.mu,
+            obs.slip,
             obs.belt_speed_mps,
             p.slip_rate_limit_per_s,
             p.cap_mu_decay_per_s,
+            p.cap_release_slip,
             input.dt_s,
         );
         let command = if !valid {

@@ -1,5 +1,6 @@
 //! The control crate's single integration-test binary.
 
+mod baselines;
 mod closed_loop;
 mod determinism;
 mod faults;

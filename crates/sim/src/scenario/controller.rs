@@ -223,6 +223,9 @@ pub(crate) fn config(
                     "cutout_speed_mps" => num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0),
                     "slip_ref" => num!(p, key, v, x.slip_ref, 0.0, 1.0),
                     "rate_bar_per_s" => num_scaled!(p, key, v, x.rate_pa_per_s, 1e-3, 1e6, b),
+                    "slip_rate_limit_per_s" => num!(p, key, v, x.slip_rate_limit_per_s, 0.0, 1e4),
+                    "cap_mu_decay_per_s" => num!(p, key, v, x.cap_mu_decay_per_s, 0.0, 1e4),
+                    "cap_release_slip" => num!(p, key, v, x.cap_release_slip, 0.0, 1.0),
                     _ => break 'k false,
                 }
                 true
@@ -237,6 +240,7 @@ pub(crate) fn config(
                     "reset_slip" => num!(p, key, v, x.reset_slip, 0.0, 1.0),
                     "slip_rate_limit_per_s" => num!(p, key, v, x.slip_rate_limit_per_s, 0.0, 1e4),
                     "cap_mu_decay_per_s" => num!(p, key, v, x.cap_mu_decay_per_s, 0.0, 1e4),
+                    "cap_release_slip" => num!(p, key, v, x.cap_release_slip, 0.0, 1.0),
                     "gain_speed_ref_mps" => num!(p, key, v, x.gain_speed_ref_mps, 0.0, 100.0),
                     _ => break 'k false,
                 }
@@ -273,6 +277,7 @@ pub(crate) fn config(
                     }
                     "slip_rate_limit_per_s" => num!(p, key, v, x.slip_rate_limit_per_s, 0.0, 1e4),
                     "cap_mu_decay_per_s" => num!(p, key, v, x.cap_mu_decay_per_s, 0.0, 1e4),
+                    "cap_release_slip" => num!(p, key, v, x.cap_release_slip, 0.0, 1.0),
                     _ => break 'k false,
                 }
                 true

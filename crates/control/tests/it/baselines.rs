@@ -1,0 +1,179 @@
+//! Regression tests for the baselines' robustness guards (issues #4/#5): with their default
+//! parameters `bang-bang`, `pi` and `bosch` must not lock the wheel on low µ or on a jump to
+//! low µ, on the test-only bench of `util.rs` (exact wheel-speed sensor: the test bench's notched
+//! disc times notches on its 0.1 ms integration grid, which at 100 notches quantises the reading
+//! by ±15 %; the real bench's 100-notch sensor is exercised through absbench-sim). Before the
+//! guards, each of these cases locked the wheel for 0.2–8 s on the real bench.
+
+use absbench_control::baseline::{
+    BangBang, BangBangParams, Bosch, BoschParams, BoschPhase, Pi, PiParams,
+};
+use absbench_core::{Controller, Measurement, Signals};
+
+use crate::util::{self, Sample, Surface};
+
+const NOTCHES: u32 = 100;
+
+fn bang_bang() -> BangBang {
+    let mut p = BangBangParams::default();
+    p.estimator.wheel_notches = NOTCHES;
+    BangBang::new(&p).unwrap()
+}
+
+fn pi() -> Pi {
+    let mut p = PiParams::default();
+    p.estimator.wheel_notches = NOTCHES;
+    Pi::new(&p).unwrap()
+}
+
+fn bosch() -> Bosch {
+    let mut p = BoschParams::default();
+    p.estimator.wheel_notches = NOTCHES;
+    Bosch::new(&p).unwrap()
+}
+
+fn run(c: &mut dyn Controller, surface: &dyn Fn(f64) -> Surface, v0_mps: f64) -> Vec<Sample> {
+    c.reset();
+    util::run(c, surface, v0_mps, 100.0, 70.0)
+}
+
+/// The cases: a full-demand stop on snow and on ice, and jumps to lower µ at speed.
+type Case = (&'static str, Box<dyn Fn(f64) -> Surface>, f64);
+
+fn cases() -> Vec<Case> {
+    vec![
+        ("snow", Box::new(|_| util::SNOW), 27.2),
+        ("ice", Box::new(|_| util::ICE), 27.2),
+        ("snow 12 m/s", Box::new(|_| util::SNOW), 12.0),
+        (
+            "wet -> snow @ 1.0 s",
+            Box::new(|t| if t < 1.0 { util::WET } else { util::SNOW }),
+            27.2,
+        ),
+        (
+            "wet -> ice @ 0.8 s",
+            Box::new(|t| if t < 0.8 { util::WET } else { util::ICE }),
+            30.0,
+        ),
+        (
+            "ice -> dry @ 2.0 s",
+            Box::new(|t| if t < 2.0 { util::ICE } else { util::DRY }),
+            27.2,
+        ),
+    ]
+}
+
+fn check_no_lock(label: &str, c: &mut dyn Controller, min_utilisation: f64) {
+    for (name, surface, v0) in cases() {
+        let r = run(c, surface.as_ref(), v0);
+        assert!(r.last().unwrap().t_s < 69.0, "{label} {name}: did not stop");
+        let lock = util::lock_time_s(&r, 3.0);
+        assert_eq!(lock, 0.0, "{label} {name}: wheel locked for {lock} s");
+        let eps = util::utilisation(&r, 3.0, 0.3, 99.0);
+        assert!(
+            eps >= min_utilisation,
+            "{label} {name}: utilisation {eps} < {min_utilisation}"
+        );
+    }
+}
+
+#[test]
+fn bang_bang_does_not_lock_on_low_mu_or_a_jump_to_low_mu() {
+    check_no_lock("bang-bang", &mut bang_bang(), 0.75);
+}
+
+#[test]
+fn pi_does_not_lock_on_low_mu_or_a_jump_to_low_mu() {
+    check_no_lock("pi", &mut pi(), 0.85);
+}
+
+#[test]
+fn bosch_does_not_lock_on_low_mu_or_a_jump_to_low_mu() {
+    // Bosch's cycle runs the slip well below the peak on snow at low speed (≈ 0.65 here).
+    check_no_lock("bosch", &mut bosch(), 0.6);
+}
+
+#[test]
+fn without_the_guards_the_baselines_lock_on_snow() {
+    // The guards are what makes the difference (the test above cannot pass vacuously).
+    let snow = |_: f64| util::SNOW;
+    let mut p = PiParams {
+        reset_slip: 1.0,
+        slip_rate_limit_per_s: 0.0,
+        ..PiParams::default()
+    };
+    p.estimator.wheel_notches = NOTCHES;
+    let r = run(&mut Pi::new(&p).unwrap(), &snow, 27.2);
+    assert!(util::lock_time_s(&r, 3.0) > 0.1, "pi without guards");
+    let mut p = BangBangParams {
+        slip_rate_limit_per_s: 0.0,
+        ..BangBangParams::default()
+    };
+    p.estimator.wheel_notches = NOTCHES;
+    let r = run(&mut BangBang::new(&p).unwrap(), &snow, 27.2);
+    assert!(
+        util::lock_time_s(&r, 3.0) > 0.1,
+        "bang-bang without the cap"
+    );
+}
+
+#[test]
+fn pi_resets_its_integrator_to_the_balance_pressure_on_a_runaway() {
+    // Full demand, no slip yet: the integrator sits at the demand. Then a reading that says the
+    // slip has run away past reset_slip: the command falls to (at most) the pressure the
+    // estimated friction balances, not to demand − Kp·e.
+    let mut c = pi();
+    let mut sig = Signals::default();
+    let v = 27.2;
+    let mut meas = Measurement {
+        wheel_omega_rad_s: v / 0.28,
+        driver_demand_pa: 1.0e7,
+        brake_pressure_pa: 0.0,
+        ..Measurement::default()
+    };
+    for i in 0..5 {
+        meas.t_s = f64::from(i) * 0.01;
+        c.step(&meas, 0.01, &mut sig);
+    }
+    let first = sig;
+    assert!(first.slip_est < 0.05);
+    let mut last = 0.0;
+    for (i, omega_frac) in [0.6, 0.5].iter().enumerate() {
+        meas.t_s = (5 + i) as f64 * 0.01;
+        meas.wheel_omega_rad_s = omega_frac * v / 0.28;
+        meas.brake_pressure_pa = 8.0e6;
+        last = c.step(&meas, 0.01, &mut sig).pressure_pa;
+    }
+    assert!(sig.slip_est > 0.2, "slip estimate {}", sig.slip_est);
+    // Kp·e alone would leave ≥ 100 − 100·0.4 = 60 bar.
+    assert!(last < 3.0e6, "command after the runaway {last} Pa");
+}
+
+#[test]
+fn bosch_hold_keeps_the_caliper_pressure_not_the_demand() {
+    // The wheel decelerates beyond −a while the caliper has reached 40 bar of a 100 bar demand:
+    // the hold phase holds 40 bar.
+    let mut c = bosch();
+    let mut sig = Signals::default();
+    let v = 27.2;
+    let mut omega = v / 0.28;
+    let mut meas = Measurement {
+        wheel_omega_rad_s: omega,
+        driver_demand_pa: 1.0e7,
+        brake_pressure_pa: 0.0,
+        ..Measurement::default()
+    };
+    for i in 0..3 {
+        meas.t_s = f64::from(i) * 0.01;
+        c.step(&meas, 0.01, &mut sig);
+    }
+    assert_eq!(c.phase(), BoschPhase::Build);
+    // −20 m/s² at the rim: past −a = 15 m/s², slip still small.
+    omega -= 20.0 * 0.01 / 0.28;
+    meas.t_s = 0.03;
+    meas.wheel_omega_rad_s = omega;
+    meas.brake_pressure_pa = 4.0e6;
+    let cmd = c.step(&meas, 0.01, &mut sig).pressure_pa;
+    assert_eq!(c.phase(), BoschPhase::HoldDecel);
+    assert!((cmd - 4.0e6).abs() < 1.0, "held {cmd} Pa");
+}
