@@ -111,10 +111,13 @@ impl OracleParams {
 /// gains are scheduled with µ*:
 ///
 /// ```text
-/// P = P* + µ*·(kp·e + I),   I += ki·e·tm,   e = s_target − s_true
+/// P = P* + µ*·kp·e + I,   I += µ*·ki·e·tm,   e = s_target − s_true
 /// ```
 ///
 /// clipped to [0, min(driver demand, max pressure)], with conditional-integration anti-windup.
+/// The integrator holds pascals (each increment scaled by the µ* of its sample), so that at a
+/// jump from ice to asphalt an integral built on ice is not multiplied by the new µ* (µ*·I with I
+/// in "pascals per unit µ" amplified it 20-fold and locked the wheel on the high-µ surface).
 /// Scaling by µ* gives the same relative authority on ice (P* ≈ 3 bar) as on dry asphalt
 /// (P* ≈ 70 bar); fixed gains either lock the wheel on ice or crawl on dry. It marks what the bench allows physically, for comparing the other controllers.
 ///
@@ -214,15 +217,16 @@ impl Controller for Oracle {
             } else {
                 0.0
             };
-            let unsat = feedforward_pa + peak_mu * (p.kp_pa * error + self.integral_pa);
+            let unsat = feedforward_pa + peak_mu * p.kp_pa * error + self.integral_pa;
             let saturated = (unsat >= ceiling && error > 0.0) || (unsat <= 0.0 && error < 0.0);
             if !saturated {
-                // Keep the integrator within what the actuator can use.
-                let limit = p.model.max_pressure_pa;
-                self.integral_pa =
-                    (self.integral_pa + p.ki_pa_per_s * error * input.dt_s).clamp(-limit, limit);
+                self.integral_pa += peak_mu * p.ki_pa_per_s * error * input.dt_s;
             }
-            (feedforward_pa + peak_mu * (p.kp_pa * error + self.integral_pa)).clamp(0.0, ceiling)
+            // Keep the integrator within what the actuator can use, at the scale of the current
+            // surface (±µ*·max pressure; also right after a change of surface).
+            let limit = peak_mu * p.model.max_pressure_pa;
+            self.integral_pa = self.integral_pa.clamp(-limit, limit);
+            (feedforward_pa + peak_mu * p.kp_pa * error + self.integral_pa).clamp(0.0, ceiling)
         };
         *signals = Signals {
             belt_speed_est_mps: truth.belt_speed_mps,
