@@ -34,6 +34,12 @@ pub struct BangBangParams {
     /// The cap's µ̂ peak-hold is released to µ̂ while ŝ exceeds this (the wheel runs away: the
     /// surface may have changed). 1 = never. Default 0.25 (the law's target is 0.2).
     pub cap_release_slip: f64,
+    /// The cap engages once ŝ has exceeded this (before, the first application in the linear
+    /// zone is not capped: there µ̂ reads only the friction in use, and the cap would ramp the
+    /// pressure up by its allowance per sample, slowly at low speed). 0 = from the start, the
+    /// default: 0.08 raises the utilisation at 5–7 m/s by 0.1–0.3 but lets the first application
+    /// lock the wheel on snow and ice below 25 m/s (0.05–0.47 s on the real bench).
+    pub cap_engage_slip: f64,
 }
 
 impl Default for BangBangParams {
@@ -48,6 +54,7 @@ impl Default for BangBangParams {
             slip_rate_limit_per_s: 3.0,
             cap_mu_decay_per_s: 0.5,
             cap_release_slip: 0.25,
+            cap_engage_slip: 0.0,
         }
     }
 }
@@ -79,6 +86,14 @@ impl BangBangParams {
             C,
             "cap_release_slip",
             self.cap_release_slip,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
+        check_range(
+            C,
+            "cap_engage_slip",
+            self.cap_engage_slip,
             0.0,
             1.0,
             "must be in [0, 1]",
@@ -169,6 +184,7 @@ impl Controller for BangBang {
             p.slip_rate_limit_per_s,
             p.cap_mu_decay_per_s,
             p.cap_release_slip,
+            p.cap_engage_slip,
             input.dt_s,
         );
         if !valid {

@@ -63,6 +63,12 @@ pub struct BoschParams {
     /// The cap's µ̂ peak-hold is released to µ̂ while ŝ exceeds this (the wheel runs away: the
     /// surface may have changed). 1 = never. Default 0.3.
     pub cap_release_slip: f64,
+    /// The cap engages once ŝ has exceeded this (before, the first application in the linear
+    /// zone is not capped: there µ̂ reads only the friction in use, and the cap would ramp the
+    /// pressure up by its allowance per sample, slowly at low speed). 0 = from the start, the
+    /// default: 0.08 raises the utilisation at 5–7 m/s by 0.1–0.3 but lets the first application
+    /// lock the wheel on snow and ice below 25 m/s (0.05–0.47 s on the real bench).
+    pub cap_engage_slip: f64,
 }
 
 impl Default for BoschParams {
@@ -86,6 +92,7 @@ impl Default for BoschParams {
             slip_rate_limit_per_s: 7.0,
             cap_mu_decay_per_s: 0.5,
             cap_release_slip: 0.3,
+            cap_engage_slip: 0.0,
         }
     }
 }
@@ -161,6 +168,14 @@ impl BoschParams {
             C,
             "cap_release_slip",
             self.cap_release_slip,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
+        check_range(
+            C,
+            "cap_engage_slip",
+            self.cap_engage_slip,
             0.0,
             1.0,
             "must be in [0, 1]",
@@ -394,6 +409,7 @@ impl Controller for Bosch {
             p.slip_rate_limit_per_s,
             p.cap_mu_decay_per_s,
             p.cap_release_slip,
+            p.cap_engage_slip,
             input.dt_s,
         );
         let accel_mps2 = obs.wheel_accel_rad_s2 * self.params.model.rolling_radius_m;

@@ -41,11 +41,14 @@ pub(crate) fn modulating(command_pa: f64, ceiling_pa: f64) -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct SlipRateCap {
     mu_hold: f64,
+    engaged: bool,
 }
 
 impl SlipRateCap {
     /// Updates the peak-hold with this sample's µ̂ and returns the cap, Pa (`+∞` when
-    /// `limit_per_s` is 0: off).
+    /// `limit_per_s` is 0: off, and until ŝ has once exceeded `engage_slip`: the first
+    /// application in the linear zone is not capped, where µ̂ only reads the friction in use and
+    /// a cap on it would ramp the pressure up by the allowance per sample).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn update(
         &mut self,
@@ -56,9 +59,13 @@ impl SlipRateCap {
         limit_per_s: f64,
         mu_decay_per_s: f64,
         release_slip: f64,
+        engage_slip: f64,
         dt_s: f64,
     ) -> f64 {
         let running_away = slip > release_slip;
+        if engage_slip <= 0.0 || slip > engage_slip {
+            self.engaged = true;
+        }
         if mu.is_finite() {
             self.mu_hold = if running_away {
                 mu
@@ -66,19 +73,20 @@ impl SlipRateCap {
                 mu.max(self.mu_hold - mu_decay_per_s * dt_s)
             };
         }
-        if limit_per_s > 0.0 && running_away {
+        if limit_per_s <= 0.0 || !self.engaged {
+            f64::INFINITY
+        } else if running_away {
             model.balance_pressure_pa(self.mu_hold)
-        } else if limit_per_s > 0.0 {
+        } else {
             model.balance_pressure_pa(self.mu_hold)
                 + limit_per_s * model.wheel_inertia_kg_m2 * belt_speed_mps.max(0.0)
                     / (model.rolling_radius_m * model.brake_gain_nm_per_pa)
-        } else {
-            f64::INFINITY
         }
     }
 
-    /// Forgets the peak-hold.
+    /// Forgets the peak-hold and the engagement.
     pub(crate) fn reset(&mut self) {
         self.mu_hold = 0.0;
+        self.engaged = false;
     }
 }

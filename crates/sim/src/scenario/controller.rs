@@ -226,6 +226,7 @@ pub(crate) fn config(
                     "slip_rate_limit_per_s" => num!(p, key, v, x.slip_rate_limit_per_s, 0.0, 1e4),
                     "cap_mu_decay_per_s" => num!(p, key, v, x.cap_mu_decay_per_s, 0.0, 1e4),
                     "cap_release_slip" => num!(p, key, v, x.cap_release_slip, 0.0, 1.0),
+                    "cap_engage_slip" => num!(p, key, v, x.cap_engage_slip, 0.0, 1.0),
                     _ => break 'k false,
                 }
                 true
@@ -241,6 +242,7 @@ pub(crate) fn config(
                     "slip_rate_limit_per_s" => num!(p, key, v, x.slip_rate_limit_per_s, 0.0, 1e4),
                     "cap_mu_decay_per_s" => num!(p, key, v, x.cap_mu_decay_per_s, 0.0, 1e4),
                     "cap_release_slip" => num!(p, key, v, x.cap_release_slip, 0.0, 1.0),
+                    "cap_engage_slip" => num!(p, key, v, x.cap_engage_slip, 0.0, 1.0),
                     "gain_speed_ref_mps" => num!(p, key, v, x.gain_speed_ref_mps, 0.0, 100.0),
                     _ => break 'k false,
                 }
@@ -278,6 +280,7 @@ pub(crate) fn config(
                     "slip_rate_limit_per_s" => num!(p, key, v, x.slip_rate_limit_per_s, 0.0, 1e4),
                     "cap_mu_decay_per_s" => num!(p, key, v, x.cap_mu_decay_per_s, 0.0, 1e4),
                     "cap_release_slip" => num!(p, key, v, x.cap_release_slip, 0.0, 1.0),
+                    "cap_engage_slip" => num!(p, key, v, x.cap_engage_slip, 0.0, 1.0),
                     _ => break 'k false,
                 }
                 true
