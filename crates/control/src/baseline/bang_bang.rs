@@ -103,9 +103,11 @@ impl BangBangParams {
 }
 
 /// MATLAB `sldemo_absbrake`: slip error e = s_ref − ŝ, pressure rate `dP/dt = rate·sign(e)`,
-/// integrated and clipped to [0, min(driver demand, max pressure)]; the integrator starts at 0 as
-/// in the demo. The slip comes from the paper's estimator chain (RLS → eq. 6 → eq. 1), not from a
-/// vehicle-speed sensor as in the demo. Below the cut-out speed the demand passes through.
+/// integrated and clipped to [0, min(driver demand, max pressure, slip-rate cap)]; the integrator
+/// starts at 0 as in the demo. The demo's first-order hydraulic lag is the bench's own valve here.
+/// The cap (see [`BangBangParams::slip_rate_limit_per_s`]) is a guard, not part of the law. The
+/// slip comes from the paper's estimator chain (RLS → eq. 6 → eq. 1), not from a vehicle-speed
+/// sensor as in the demo. Below the cut-out speed the demand passes through.
 /// An invalid wheel speed holds the last command.
 ///
 /// # Examples

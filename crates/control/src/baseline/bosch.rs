@@ -235,6 +235,14 @@ impl BoschPhase {
 /// during stepped re-application leads to a hold (phase 2), not straight to a dump: here the
 /// wheel decelerates beyond −a at every pressure step, long before the peak of the curve.
 ///
+/// Low-µ and high → low µ handling: leaving phase 1 holds the *measured* caliper pressure (the
+/// inlet valve closes; the demand it was rising to is not what the caliper has); phase 5 (+A)
+/// builds only below λ1; the pressure held when the wheel last ran past λ1 is learned as the lock
+/// level, which bounds the re-application steps ([`BoschParams::step_lock_fraction`]) and slows
+/// them above it ([`BoschParams::above_lock_slowdown`]) until it is forgotten
+/// ([`BoschParams::lock_memory_s`]); every phase is bounded by the slip-rate cap
+/// ([`BoschParams::slip_rate_limit_per_s`]).
+///
 /// Below the cut-out speed the demand passes through. An invalid wheel speed holds the command.
 /// The current phase is available from [`Bosch::phase`]; the signals carry µ̂, v̂, ŝ and the slip
 /// threshold λ1 as `slip_ref`.

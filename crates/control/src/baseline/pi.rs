@@ -127,10 +127,13 @@ impl PiParams {
 }
 
 /// PI slip control: `P = Kp·e + I`, `I += Ki·e·tm`, e = s_ref − ŝ, clipped to
-/// [0, min(driver demand, max pressure)].
+/// [0, min(driver demand, max pressure, slip-rate cap)] (the cap: see
+/// [`PiParams::slip_rate_limit_per_s`] and the crate README; a guard, not the law).
 ///
 /// Anti-windup by conditional integration: the integrator does not move when the output is
-/// saturated and the error would push it further into saturation. The integrator starts at the
+/// saturated and the error would push it further into saturation; it is also clamped to the
+/// upper limit, and lowered to the balance pressure µ̂·Fz·re/KB while ŝ exceeds
+/// [`PiParams::reset_slip`] (integrator reset on a runaway). The integrator starts at the
 /// driver's demand (a bumpless start: the pressure does not wait for the integrator). The slip comes
 /// from the paper's estimator chain. Below the cut-out speed the demand passes through (and the
 /// integrator tracks it). An invalid wheel speed holds the last command.
