@@ -177,3 +177,58 @@ fn bosch_hold_keeps_the_caliper_pressure_not_the_demand() {
     assert_eq!(c.phase(), BoschPhase::HoldDecel);
     assert!((cmd - 4.0e6).abs() < 1.0, "held {cmd} Pa");
 }
+
+#[test]
+fn oracle_does_not_lock_after_a_jump_from_ice_to_asphalt() {
+    // The integral built on ice must not be multiplied by asphalt's µ* after the jump.
+    use absbench_control::baseline::{Oracle, OracleParams};
+    let mut c = Oracle::new(&OracleParams::default()).unwrap();
+    for (name, high) in [("dry", util::DRY), ("wet", util::WET)] {
+        let surface = move |t: f64| if t < 3.0 { util::ICE } else { high };
+        let r = run(&mut c, &surface, 27.2);
+        let lock = util::lock_time_s(&r, 3.0);
+        assert_eq!(lock, 0.0, "oracle ice -> {name}: wheel locked for {lock} s");
+        let eps = util::utilisation(&r, 3.0, 3.2, 99.0);
+        assert!(eps >= 0.9, "oracle ice -> {name}: utilisation {eps}");
+    }
+}
+
+#[test]
+fn oracle_integral_built_on_ice_is_not_amplified_on_asphalt() {
+    // On ice with the slip below target the integrator winds up to its bound; right after a jump to
+    // dry asphalt, with the slip near the dry target, the command must be near P*_dry (≈ 70 bar),
+    // not P* + µ*_dry·(bound per unit µ) (≥ 170 bar, i.e. the 100 bar ceiling: a lock).
+    use absbench_control::baseline::{Oracle, OracleParams};
+    use absbench_core::Truth;
+    let mut c = Oracle::new(&OracleParams::default()).unwrap();
+    let mut sig = Signals::default();
+    let v = 25.0;
+    let step = |c: &mut Oracle, sig: &mut Signals, slip: f64, s: Surface| {
+        let omega = v * (1.0 - slip) / 0.28;
+        let meas = Measurement {
+            wheel_omega_rad_s: omega,
+            driver_demand_pa: 1.0e7,
+            brake_pressure_pa: 5.0e6,
+            truth: Some(Truth {
+                belt_speed_mps: v,
+                wheel_omega_rad_s: omega,
+                peak_slip: s.peak_slip(),
+                peak_mu: s.peak_mu(),
+                caliper_pressure_pa: 5.0e6,
+            }),
+            ..Measurement::default()
+        };
+        c.step(&meas, 0.01, sig).pressure_pa
+    };
+    for _ in 0..200 {
+        step(&mut c, &mut sig, 0.05, util::ICE);
+    }
+    let dry_target = util::DRY.peak_slip();
+    let after = step(&mut c, &mut sig, dry_target - 0.02, util::DRY);
+    let model = absbench_control::BenchModel::default();
+    let p_star = model.balance_pressure_pa(util::DRY.peak_mu());
+    assert!(
+        after < p_star + 15.0e5,
+        "command after the jump {after} Pa, P* {p_star} Pa"
+    );
+}
