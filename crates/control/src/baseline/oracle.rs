@@ -117,7 +117,8 @@ impl OracleParams {
 /// clipped to [0, min(driver demand, max pressure)], with conditional-integration anti-windup.
 /// The integrator holds pascals (each increment scaled by the µ* of its sample), so that at a
 /// jump from ice to asphalt an integral built on ice is not multiplied by the new µ* (µ*·I with I
-/// in "pascals per unit µ" amplified it 20-fold and locked the wheel on the high-µ surface).
+/// in "pascals per unit µ" amplified it 20-fold and locked the wheel on the high-µ surface); at a
+/// jump to lower µ* it shrinks by µ*_new/µ*_old, as before.
 /// Scaling by µ* gives the same relative authority on ice (P* ≈ 3 bar) as on dry asphalt
 /// (P* ≈ 70 bar); fixed gains either lock the wheel on ice or crawl on dry. It marks what the bench allows physically, for comparing the other controllers.
 ///
@@ -143,6 +144,7 @@ pub struct Oracle {
     guard: InputGuard,
     integral_pa: f64,
     prev_error: Option<f64>,
+    prev_peak_mu: Option<f64>,
 }
 
 impl Oracle {
@@ -158,6 +160,7 @@ impl Oracle {
             guard: InputGuard::new(&params.model, params.sample_time_s),
             integral_pa: 0.0,
             prev_error: None,
+            prev_peak_mu: None,
         })
     }
 }
@@ -175,6 +178,7 @@ impl Controller for Oracle {
         self.guard.reset();
         self.integral_pa = 0.0;
         self.prev_error = None;
+        self.prev_peak_mu = None;
     }
 
     fn step(&mut self, meas: &Measurement, dt_s: f64, signals: &mut Signals) -> BrakeCommand {
@@ -212,6 +216,15 @@ impl Controller for Oracle {
             ceiling
         } else {
             let peak_mu = truth.peak_mu.max(0.0);
+            // A change to lower µ*: the integral shrinks in proportion (what it corrected scales
+            // with the friction); a change to higher µ* keeps it (no amplification).
+            if let Some(prev) = self.prev_peak_mu
+                && peak_mu < prev
+                && prev > 0.0
+            {
+                self.integral_pa *= peak_mu / prev;
+            }
+            self.prev_peak_mu = Some(peak_mu);
             let feedforward_pa = if p.feedforward {
                 p.model.balance_pressure_pa(peak_mu)
             } else {
