@@ -61,7 +61,8 @@ pub struct BoschParams {
     /// Decay of the cap's µ̂ peak-hold, 1/s. Default 0.5 /s.
     pub cap_mu_decay_per_s: f64,
     /// The cap's µ̂ peak-hold is released to µ̂ while ŝ exceeds this (the wheel runs away: the
-    /// surface may have changed). 1 = never. Default 0.3.
+    /// surface may have changed). 1 = never. Default 0.2 (0.3 left 0.1–0.2 s more lock after
+    /// jumps to ice at 15–28 m/s: the dump at `dump_rate_pa_per_s` is slower than the wheel).
     pub cap_release_slip: f64,
     /// The cap engages once ŝ has exceeded this (before, the first application in the linear
     /// zone is not capped: there µ̂ reads only the friction in use, and the cap would ramp the
@@ -91,7 +92,7 @@ impl Default for BoschParams {
             lock_memory_s: 0.15,
             slip_rate_limit_per_s: 7.0,
             cap_mu_decay_per_s: 0.5,
-            cap_release_slip: 0.3,
+            cap_release_slip: 0.2,
             cap_engage_slip: 0.0,
         }
     }
