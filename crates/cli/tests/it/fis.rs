@@ -142,7 +142,7 @@ fn surface_writes_picture_and_csv() {
         let out = dir.path().join(name);
         let (o, _, stderr) = run(absbench()
             .args(["fis", "surface"])
-            .arg(repo_root().join("fixtures/fis/paper/pressure.fis"))
+            .arg(repo_root().join("crates/control/fis/pressure.fis"))
             .arg("--out")
             .arg(&out)
             .args(["--grid", "12"]));
@@ -180,7 +180,7 @@ fn bench_reports_a_rate() {
 #[test]
 fn malformed_files_exit_2_naming_file_and_line() {
     let good =
-        std::fs::read_to_string(repo_root().join("fixtures/fis/paper/road_type.fis")).unwrap();
+        std::fs::read_to_string(repo_root().join("crates/control/fis/road_type.fis")).unwrap();
     let cases: Vec<(&str, String, usize, &str)> = vec![
         (
             "missing_section",
@@ -263,7 +263,7 @@ fn malformed_files_exit_2_naming_file_and_line() {
 
 #[test]
 fn wrong_number_of_values_in_a_row() {
-    let f = repo_root().join("fixtures/fis/paper/road_type.fis");
+    let f = repo_root().join("crates/control/fis/road_type.fis");
     let (status, _, stderr) = stdin_run(&["fis", "eval", f.to_str().unwrap()], "0.5 0.5\n\n0.5\n");
     assert_eq!(status.code(), Some(2));
     assert!(
