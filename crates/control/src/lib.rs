@@ -37,7 +37,10 @@
 //!     ..Measurement::default()
 //! };
 //! let cmd = ctrl.step(&meas, 0.01, &mut signals);
-//! assert_eq!(cmd.pressure_pa, 100.0 * BAR_TO_PA); // ABS not engaged yet
+//! // ABS is not engaged yet, but the slip-rate cap bounds the first application until the
+//! // friction estimate exists: 7 /s · Iw · v̂ / (re · KB) ≈ 54 bar at 27.2 m/s.
+//! assert_eq!(signals.abs_active, 0.0);
+//! assert!((cmd.pressure_pa / BAR_TO_PA - 54.4).abs() < 0.1);
 //! // 10 ms later the wheel has lost 30 % of its speed: ABS engages and lowers the pressure.
 //! meas.t_s = 0.01;
 //! meas.wheel_omega_rad_s *= 0.7;

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use absbench_core::{BrakeCommand, Controller, Measurement, Signals, fault, units::BAR_TO_PA};
 use absbench_fuzzy::Fis;
 
+use crate::baseline::SlipRateCap;
 use crate::error::{ControlError, check_non_negative, check_positive, check_range};
 use crate::estimate::{Observer, ObserverParams, RlsVariant};
 use crate::fuzzy_block::FuzzyBlock;
@@ -108,6 +109,14 @@ pub struct PaperFuzzyParams {
     /// The cap's P̂ uses a peak-hold of µ̂ that decays at this rate, 1/s (µ̂ dips each time the
     /// slip swings low in a cycle; that is not less friction to be had). Default 0.5 /s.
     pub cap_mu_decay_per_s: f64,
+    /// While ŝ exceeds this the wheel is running away: the cap's peak-hold is released to µ̂ and
+    /// the slip-rate allowance dropped, so the cap is µ̂·Fz·re/KB (after a jump to lower µ the
+    /// hold would otherwise allow the old surface's pressure for seconds). 1 = never. Default 1.
+    pub cap_release_slip: f64,
+    /// The cap acts once ŝ has exceeded this; 0 = from the first sample, so that it also bounds
+    /// the driver's first application (on ice the valve's 30 ms would otherwise let 40–60 bar
+    /// through before ABS sees the slip). Default 0.
+    pub cap_engage_slip: f64,
     /// Slope variant only: the slope is recomputed only when |ŝ(t) − ŝ(t−1)| is at least this
     /// (otherwise the last slope is held), and it is clamped to the block's input range.
     /// Default 1e-3.
@@ -147,6 +156,8 @@ impl Default for PaperFuzzyParams {
             engage_decel_mps2: 0.0,
             slip_rate_limit_per_s: 7.0,
             cap_mu_decay_per_s: 0.5,
+            cap_release_slip: 1.0,
+            cap_engage_slip: 0.0,
             slope_min_slip_delta: 1e-3,
             road_fis: None,
             pressure_fis: None,
@@ -212,6 +223,22 @@ impl PaperFuzzyParams {
         check_non_negative(C, "engage_decel_mps2", self.engage_decel_mps2)?;
         check_non_negative(C, "slip_rate_limit_per_s", self.slip_rate_limit_per_s)?;
         check_non_negative(C, "cap_mu_decay_per_s", self.cap_mu_decay_per_s)?;
+        check_range(
+            C,
+            "cap_release_slip",
+            self.cap_release_slip,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
+        check_range(
+            C,
+            "cap_engage_slip",
+            self.cap_engage_slip,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
         check_positive(C, "slope_min_slip_delta", self.slope_min_slip_delta)?;
         Ok(())
     }
@@ -227,7 +254,8 @@ impl PaperFuzzyParams {
 /// 6. pressure fuzzy block on e = s_ref − ŝ and de = e(t) − e(t−tm) (eq. 7), an absolute pressure
 ///    command in bar, clipped to [0, min(driver demand, max pressure)].
 ///
-/// **Engagement.** Until ABS engages the driver's demand passes straight through. It engages when
+/// **Engagement.** Until ABS engages the driver's demand passes, bounded only by the slip-rate cap
+/// (from the first sample by default, [`PaperFuzzyParams::cap_engage_slip`]). It engages when
 /// ŝ > [`PaperFuzzyParams::engage_slip`] (the demand exceeds what the wheel can take: the slip
 /// leaves the linear zone; optionally also on a wheel deceleration threshold),
 /// and stays engaged until v̂ falls below [`PaperFuzzyParams::cutout_speed_mps`], where the demand
@@ -249,10 +277,12 @@ impl PaperFuzzyParams {
 /// use absbench_core::{Controller, Measurement, Signals};
 /// let mut c = PaperFuzzy::new(&PaperFuzzyParams::default())?;
 /// let mut sig = Signals::default();
-/// let meas = Measurement { wheel_omega_rad_s: 27.2 / 0.28, driver_demand_pa: 1.0e7,
+/// // A moderate demand at speed: not engaged, and below the slip-rate cap (≈ 54 bar at 27.2 m/s
+/// // before µ̂ exists), so the demand passes.
+/// let meas = Measurement { wheel_omega_rad_s: 27.2 / 0.28, driver_demand_pa: 4.0e6,
 ///                          ..Measurement::default() };
 /// let cmd = c.step(&meas, 0.01, &mut sig);
-/// assert_eq!(cmd.pressure_pa, 1.0e7); // not engaged yet: the demand passes
+/// assert_eq!(cmd.pressure_pa, 4.0e6);
 /// assert_eq!(sig.abs_active, 0.0);
 /// # Ok::<(), absbench_control::ControlError>(())
 /// ```
@@ -276,8 +306,8 @@ struct State {
     prev_slip: f64,
     slope: f64,
     have_prev: bool,
-    /// Peak-hold of µ̂ for the slip-rate cap (decays at `cap_mu_decay_per_s`).
-    mu_hold: f64,
+    /// The slip-rate cap (its peak-hold of µ̂ decays at `cap_mu_decay_per_s`).
+    cap: SlipRateCap,
 }
 
 impl PaperFuzzy {
@@ -419,10 +449,23 @@ impl Controller for PaperFuzzy {
         self.state.prev_error = Some(error);
         let block_pa = self.pressure.eval(error, derror) * BAR_TO_PA;
 
-        // Peak-hold of µ̂ for the cap: µ̂ dips whenever the slip swings low in a cycle, which is
-        // not a lower friction potential.
-        let decay = self.params.cap_mu_decay_per_s * input.dt_s;
-        self.state.mu_hold = obs.mu.max(self.state.mu_hold - decay);
+        // The slip-rate cap, with a peak-hold of µ̂: µ̂ dips whenever the slip swings low in a
+        // cycle, which is not a lower friction potential.
+        let cap = if obs.initialised {
+            self.state.cap.update(
+                &self.params.model,
+                obs.mu,
+                obs.slip,
+                obs.belt_speed_mps,
+                self.params.slip_rate_limit_per_s,
+                self.params.cap_mu_decay_per_s,
+                self.params.cap_release_slip,
+                self.params.cap_engage_slip,
+                input.dt_s,
+            )
+        } else {
+            f64::INFINITY
+        };
 
         // Engagement and cut-out.
         let decel_mps2 = -obs.wheel_accel_rad_s2 * self.params.model.rolling_radius_m;
@@ -442,17 +485,13 @@ impl Controller for PaperFuzzy {
             self.state
                 .last_command_pa
                 .map_or(ceiling, |c| c.min(ceiling))
-        } else if !active {
+        } else if !fast_enough {
+            // Below the cut-out the driver's demand acts directly.
             ceiling
+        } else if !active {
+            // Before ABS engages the demand passes, bounded only by the cap.
+            ceiling.min(cap)
         } else if block_pa.is_finite() {
-            let m = &self.params.model;
-            let cap = if self.params.slip_rate_limit_per_s > 0.0 {
-                m.balance_pressure_pa(self.state.mu_hold)
-                    + self.params.slip_rate_limit_per_s * m.wheel_inertia_kg_m2 * obs.belt_speed_mps
-                        / (m.rolling_radius_m * m.brake_gain_nm_per_pa)
-            } else {
-                f64::INFINITY
-            };
             block_pa.clamp(0.0, ceiling.min(cap))
         } else {
             fault_flags |= fault::ESTIMATE_RESET;

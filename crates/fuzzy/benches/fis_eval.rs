@@ -57,7 +57,11 @@ fn benches(c: &mut Criterion) {
         "fis_eval_2in_35rules_101pts",
         &load("conformance/bench_35rules.fis"),
     );
-    bench_one(c, "paper_road_type", &load("conformance/paper_road_type.fis"));
+    bench_one(
+        c,
+        "paper_road_type",
+        &load("conformance/paper_road_type.fis"),
+    );
     bench_one(c, "paper_pressure", &load("conformance/paper_pressure.fis"));
 }
 

@@ -27,7 +27,8 @@ pub struct ObserverParams {
     /// interval is below this, m/s (a stopped or locked wheel, also once v̂ has reached 0 and the
     /// slip guard reads 0). Default 0.5 m/s.
     pub freeze_wheel_speed_mps: f64,
-    /// µ̂ is clamped to `[0, mu_max]` before it drives eq. 6 and the fuzzy blocks. Default 1.5.
+    /// µ̂ is clamped to `[0, mu_max]` for the fuzzy blocks and the outputs, and to
+    /// `[−mu_max, mu_max]` where it drives eq. 6 (see [`Observer::update`]). Default 1.5.
     pub mu_max: f64,
     /// If `true`, Y uses the mean of the pressures measured at the two ends of the interval,
     /// (PB(t) + PB(t−1))/2: the mean brake torque over the interval whose speed change
@@ -330,7 +331,15 @@ impl Observer {
         let mu = self.mu();
 
         // 2. Belt speed (eq. 6), TM = 0.
-        self.belt.update(mu, 0.0, dt_s);
+        // Eq. 6 integrates the unclamped θ (bounded to ±mu_max only against blow-up): clamping
+        // a noisy θ at 0 before integrating rectifies the noise into a bias (on ice, µ ≈ 0.05 with
+        // noise of a few 0.01, v̂ fell 1.5 m/s behind the belt over a 60-s stop). µ̂ as reported
+        // and as fed to the fuzzy blocks stays clamped to [0, mu_max].
+        let mu_for_speed = self
+            .rls
+            .theta()
+            .clamp(-self.params.mu_max, self.params.mu_max);
+        self.belt.update(mu_for_speed, 0.0, dt_s);
         if let (true, Some(omega)) = (self.params.wheel_speed_floor, omega_rad_s) {
             // The lower of the last two readings: one reading that timing jitter pushed high
             // (±0.4 % per notch interval at speed) must not latch into v̂, which eq. 6 never

@@ -331,6 +331,8 @@ fn paper_key(
         "freeze_wheel_speed_mps" => num!(p, key, v, x.freeze_wheel_speed_mps, 0.0, 100.0),
         "slip_rate_limit_per_s" => num!(p, key, v, x.slip_rate_limit_per_s, 0.0, 1e4),
         "cap_mu_decay_per_s" => num!(p, key, v, x.cap_mu_decay_per_s, 0.0, 1e4),
+        "cap_release_slip" => num!(p, key, v, x.cap_release_slip, 0.0, 1.0),
+        "cap_engage_slip" => num!(p, key, v, x.cap_engage_slip, 0.0, 1.0),
         "wheel_notches" => {
             if let Some(n) = number(p, key, v, 0.0, 10000.0) {
                 x.wheel_notches = n.round() as u32;
