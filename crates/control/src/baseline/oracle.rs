@@ -13,6 +13,9 @@ use crate::model::BenchModel;
 /// [`Measurement::truth`] and passed the driver's demand through.
 pub const TRUTH_MISSING: u32 = 1 << 16;
 
+/// A reported peak slip at or above this marks a monotone µ–s curve (no interior peak).
+const MONOTONE_PEAK_SLIP: f64 = 0.95;
+
 /// Parameters of [`Oracle`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OracleParams {
@@ -37,8 +40,17 @@ pub struct OracleParams {
     /// Add the feedforward P* = µ*·Fz·re/KB (the pressure that balances the peak friction torque).
     /// Default `true`.
     pub feedforward: bool,
-    /// Below this true belt speed the driver's demand passes straight through, m/s. Default 3 m/s.
+    /// Below this true belt speed the driver's demand passes straight through, m/s. Default 0.5 m/s:
+    /// the oracle is the physical limit, not a production ABS, so it keeps the peak almost to
+    /// standstill (the slip is still well defined there since it knows the true speed); with the
+    /// production 3 m/s it loses 1–2 % of the ideal stop to the locked end.
     pub cutout_speed_mps: f64,
+    /// Slip target on a monotone curve (one whose reported peak slip is ≥ 0.95, such as ice,
+    /// which reaches µ* at the end of the curve). Default 0.1.
+    pub monotone_slip_ref: f64,
+    /// Gain scheduling: below this true belt speed both gains scale with v / `gain_speed_ref_mps`
+    /// (at least 0.1), since the slip loop's gain grows as 1/v. 0 = off. Default 25 m/s.
+    pub gain_speed_ref_mps: f64,
 }
 
 impl Default for OracleParams {
@@ -52,7 +64,9 @@ impl Default for OracleParams {
             kp_pa: 180.0 * BAR_TO_PA,
             ki_pa_per_s: 1800.0 * BAR_TO_PA,
             feedforward: true,
-            cutout_speed_mps: 3.0,
+            cutout_speed_mps: 0.5,
+            monotone_slip_ref: 0.1,
+            gain_speed_ref_mps: 25.0,
         }
     }
 }
@@ -101,6 +115,15 @@ impl OracleParams {
         check_non_negative(C, "kp_pa", self.kp_pa)?;
         check_non_negative(C, "ki_pa_per_s", self.ki_pa_per_s)?;
         check_non_negative(C, "cutout_speed_mps", self.cutout_speed_mps)?;
+        check_non_negative(C, "gain_speed_ref_mps", self.gain_speed_ref_mps)?;
+        check_range(
+            C,
+            "monotone_slip_ref",
+            self.monotone_slip_ref,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
         Ok(())
     }
 }
@@ -207,8 +230,13 @@ impl Controller for Oracle {
             truth.wheel_omega_rad_s.max(0.0),
             p.model.rolling_radius_m,
         );
-        let slip_ref =
-            (p.peak_slip_fraction * truth.peak_slip).clamp(p.min_slip_ref, p.max_slip_ref);
+        // A monotone curve (ice) reports its "peak" at the end of the curve: it has no peak, and
+        // past its knee every slip gives µ*, so aim well short of lock instead.
+        let slip_ref = if truth.peak_slip >= MONOTONE_PEAK_SLIP {
+            p.monotone_slip_ref
+        } else {
+            (p.peak_slip_fraction * truth.peak_slip).clamp(p.min_slip_ref, p.max_slip_ref)
+        };
         let error = slip_ref - slip;
         let derror = self.prev_error.map_or(0.0, |prev| error - prev);
         self.prev_error = Some(error);
@@ -230,16 +258,26 @@ impl Controller for Oracle {
             } else {
                 0.0
             };
-            let unsat = feedforward_pa + peak_mu * p.kp_pa * error + self.integral_pa;
+            // The slip loop's gain grows as 1/v (ṡ = re·KB·ΔP/(Iw·v)): scale both gains with v
+            // below `gain_speed_ref_mps` so the loop keeps its speed of response without
+            // overshooting into lock at low speed.
+            let sched = if p.gain_speed_ref_mps > 0.0 {
+                (truth.belt_speed_mps / p.gain_speed_ref_mps).clamp(0.1, 1.0)
+            } else {
+                1.0
+            };
+            let kp = peak_mu * p.kp_pa * sched;
+            let ki = peak_mu * p.ki_pa_per_s * sched;
+            let unsat = feedforward_pa + kp * error + self.integral_pa;
             let saturated = (unsat >= ceiling && error > 0.0) || (unsat <= 0.0 && error < 0.0);
             if !saturated {
-                self.integral_pa += peak_mu * p.ki_pa_per_s * error * input.dt_s;
+                self.integral_pa += ki * error * input.dt_s;
             }
             // Keep the integrator within what the actuator can use, at the scale of the current
             // surface (±µ*·max pressure; also right after a change of surface).
             let limit = peak_mu * p.model.max_pressure_pa;
             self.integral_pa = self.integral_pa.clamp(-limit, limit);
-            (feedforward_pa + peak_mu * p.kp_pa * error + self.integral_pa).clamp(0.0, ceiling)
+            (feedforward_pa + kp * error + self.integral_pa).clamp(0.0, ceiling)
         };
         *signals = Signals {
             belt_speed_est_mps: truth.belt_speed_mps,

@@ -232,3 +232,24 @@ fn oracle_integral_built_on_ice_is_not_amplified_on_asphalt() {
         "command after the jump {after} Pa, P* {p_star} Pa"
     );
 }
+
+/// Regression: on ice (a monotone curve, whose reported "peak" is at the end of the curve) the
+/// oracle aimed at its slip clamp 0.3 and, with speed-independent gains, passed slip 0.5 on the
+/// first application for 0.25–0.3 s at 5–15 m/s on the real bench (absbench-sim). It now aims at
+/// `monotone_slip_ref` (0.1) and schedules its gains with the speed.
+#[test]
+fn oracle_does_not_lock_on_ice_at_low_speed() {
+    use absbench_control::baseline::{Oracle, OracleParams};
+    let ice = |_t: f64| util::ICE;
+    for v0 in [5.0, 7.0, 10.0, 15.0] {
+        let mut c = Oracle::new(&OracleParams::default()).unwrap();
+        let r = run(&mut c, &ice, v0);
+        let lock = util::lock_time_s(&r, 3.0);
+        assert_eq!(lock, 0.0, "oracle on ice from {v0} m/s locked for {lock} s");
+        let slip = util::median_slip(&r, 3.0, 0.3, 99.0);
+        assert!(
+            slip < 0.2,
+            "oracle on ice from {v0} m/s: median slip {slip}"
+        );
+    }
+}

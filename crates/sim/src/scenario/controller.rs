@@ -291,6 +291,8 @@ pub(crate) fn config(
                     "peak_slip_fraction" => num!(p, key, v, x.peak_slip_fraction, 0.0, 2.0),
                     "min_slip_ref" => num!(p, key, v, x.min_slip_ref, 0.0, 1.0),
                     "max_slip_ref" => num!(p, key, v, x.max_slip_ref, 0.0, 1.0),
+                    "gain_speed_ref_mps" => num!(p, key, v, x.gain_speed_ref_mps, 0.0, 100.0),
+                    "monotone_slip_ref" => num!(p, key, v, x.monotone_slip_ref, 0.0, 1.0),
                     _ => break 'k false,
                 }
                 true
