@@ -754,23 +754,23 @@ pub(crate) fn parse(text: &str) -> Result<FisParts, FisError> {
 mod tests {
     use super::*;
 
-    const TIPPER: &str = "[System]\r\nName='tipper'\r\nType='mamdani'\r\nVersion=2.0\r\nNumInputs=2\r\n\
+    const DEMO: &str = "[System]\r\nName='pad_demo'\r\nType='mamdani'\r\nVersion=2.0\r\nNumInputs=2\r\n\
 NumOutputs=1\r\nNumRules=3\r\nAndMethod='min'\r\nOrMethod='max'\r\nImpMethod='min'\r\nAggMethod='max'\r\n\
-DefuzzMethod='centroid'\r\n\r\n[Input1]\r\nName='service'\r\nRange=[0 10]\r\nNumMFs=3\r\n\
-MF1='poor':'gaussmf',[1.5 0]\r\nMF2='good':'gaussmf',[1.5 5]\r\nMF3='excellent':'gaussmf',[1.5 10]\r\n\r\n\
-[Input2]\r\nName='food'\r\nRange=[0 10]\r\nNumMFs=2\r\nMF1='rancid':'trapmf',[0 0 1 3]\r\n\
-MF2='delicious':'trapmf',[7 9 10 10]\r\n\r\n[Output1]\r\nName='tip'\r\nRange=[0 30]\r\nNumMFs=3\r\n\
-MF1='cheap':'trimf',[0 5 10]\r\nMF2='average':'trimf',[10 15 20]\r\nMF3='generous':'trimf',[20 25 30]\r\n\r\n\
+DefuzzMethod='centroid'\r\n\r\n[Input1]\r\nName='temperature'\r\nRange=[0 10]\r\nNumMFs=3\r\n\
+MF1='cold':'gaussmf',[1.5 0]\r\nMF2='warm':'gaussmf',[1.5 5]\r\nMF3='hot':'gaussmf',[1.5 10]\r\n\r\n\
+[Input2]\r\nName='load'\r\nRange=[0 10]\r\nNumMFs=2\r\nMF1='light':'trapmf',[0 0 1 3]\r\n\
+MF2='heavy':'trapmf',[7 9 10 10]\r\n\r\n[Output1]\r\nName='wear'\r\nRange=[0 40]\r\nNumMFs=3\r\n\
+MF1='low':'trimf',[0 5 10]\r\nMF2='mid':'trimf',[10 20 30]\r\nMF3='high':'trimf',[30 35 40]\r\n\r\n\
 [Rules]\r\n1 1, 1 (1) : 2\r\n2 0, 2 (1) : 1\r\n3 2, 3 (1) : 2\r\n";
 
     /// Fuzz regression (crash-0f2db237): a multi-byte character inside the first two bytes of a
     /// variable-section key panicked on a non-char-boundary slice.
     #[test]
     fn fuzz_regression_multibyte_key() {
-        let t = TIPPER.replace("MF2='good'", "M\u{feff}2='good'");
+        let t = DEMO.replace("MF2='warm'", "M\u{feff}2='warm'");
         assert!(parse(&t).is_err());
         // Unknown keys are ignored, whatever they hold.
-        let t = TIPPER.replace("Range=[0 10]", "\u{feff}é=1\r\nRange=[0 10]");
+        let t = DEMO.replace("Range=[0 10]", "\u{feff}é=1\r\nRange=[0 10]");
         assert!(parse(&t).is_ok());
     }
 
@@ -778,11 +778,11 @@ MF1='cheap':'trimf',[0 5 10]\r\nMF2='average':'trimf',[10 15 20]\r\nMF3='generou
     /// vectors and spaced `key = value` lines (old MATLAB), indices written as `1.000`.
     #[test]
     fn accepts_files_from_other_writers() {
-        let t = TIPPER
+        let t = DEMO
             .replace("AndMethod='min'", "AndMethod=''")
             .replace("OrMethod='max'", "OrMethod = ''")
             .replace("[1.5 5]", "[1.5 5 0 0]")
-            .replace("Name='food'", "Name = 'food'")
+            .replace("Name='load'", "Name = 'load'")
             .replace("2 0, 2 (1) : 1", "2.000 0.000 , 2.000 (1.000) : 1 ");
         let p = parse(&t).unwrap();
         assert_eq!(p.and_method, AndMethod::Min);
@@ -791,14 +791,14 @@ MF1='cheap':'trimf',[0 5 10]\r\nMF2='average':'trimf',[10 15 20]\r\nMF3='generou
             p.inputs[0].terms[1].mf,
             MembershipFn::Gaussmf { sigma: 1.5, c: 5.0 }
         );
-        assert_eq!(p.inputs[1].name, "food");
+        assert_eq!(p.inputs[1].name, "load");
         assert_eq!(p.rules[1].antecedents, vec![2, 0]);
         // Padding must be zeros: anything else is a wrong parameter count.
-        assert!(parse(&TIPPER.replace("[1.5 5]", "[1.5 5 1]")).is_err());
+        assert!(parse(&DEMO.replace("[1.5 5]", "[1.5 5 1]")).is_err());
         // An empty Type or DefuzzMethod is still an error.
-        assert!(parse(&TIPPER.replace("DefuzzMethod='centroid'", "DefuzzMethod=''")).is_err());
+        assert!(parse(&DEMO.replace("DefuzzMethod='centroid'", "DefuzzMethod=''")).is_err());
         assert_eq!(
-            parse(&TIPPER.replace("OrMethod='max'", "OrMethod='sum'"))
+            parse(&DEMO.replace("OrMethod='max'", "OrMethod='sum'"))
                 .unwrap()
                 .or_method,
             OrMethod::Sum
@@ -807,8 +807,8 @@ MF1='cheap':'trimf',[0 5 10]\r\nMF2='average':'trimf',[10 15 20]\r\nMF3='generou
 
     #[test]
     fn latin1_text_is_read_binary_is_not() {
-        let latin1: Vec<u8> = TIPPER
-            .replace("'poor'", "'m\u{e4}\u{df}ig'")
+        let latin1: Vec<u8> = DEMO
+            .replace("'cold'", "'m\u{e4}\u{df}ig'")
             .chars()
             .map(|c| c as u8)
             .collect();
@@ -820,18 +820,18 @@ MF1='cheap':'trimf',[0 5 10]\r\nMF2='average':'trimf',[10 15 20]\r\nMF3='generou
     }
 
     #[test]
-    fn parses_crlf_tipper() {
-        let p = parse(TIPPER).unwrap();
-        assert_eq!(p.name, "tipper");
+    fn parses_crlf_demo() {
+        let p = parse(DEMO).unwrap();
+        assert_eq!(p.name, "pad_demo");
         assert_eq!(p.inputs.len(), 2);
-        assert_eq!(p.inputs[1].terms[1].name, "delicious");
+        assert_eq!(p.inputs[1].terms[1].name, "heavy");
         assert_eq!(p.rules[1].antecedents, vec![2, 0]);
         assert_eq!(p.rules[0].connection, Connection::Or);
     }
 
     #[test]
     fn version_is_optional_and_rules_may_omit_the_comma() {
-        let t = TIPPER
+        let t = DEMO
             .replace("Version=2.0\r\n", "")
             .replace("1 1, 1 (1) : 2", "1 1 1 (1) : 2");
         let p = parse(&t).unwrap();
@@ -846,31 +846,31 @@ MF1='cheap':'trimf',[0 5 10]\r\nMF2='average':'trimf',[10 15 20]\r\nMF3='generou
 
     #[test]
     fn errors_name_the_line() {
-        let (l, m) = err_line(&TIPPER.replace("'gaussmf',[1.5 5]", "'foomf',[1.5 5]"));
+        let (l, m) = err_line(&DEMO.replace("'gaussmf',[1.5 5]", "'foomf',[1.5 5]"));
         assert_eq!(l, 19, "{m}");
         assert!(m.contains("unknown membership function 'foomf'"), "{m}");
-        let (l, m) = err_line(&TIPPER.replace("NumMFs=2", "NumMFs=3"));
+        let (l, m) = err_line(&DEMO.replace("NumMFs=2", "NumMFs=3"));
         assert_eq!(l, 25, "{m}");
         assert!(m.contains("no MF3"), "{m}");
-        let (l, m) = err_line(&TIPPER.replace("3 2, 3 (1) : 2", "3 4, 3 (1) : 2"));
+        let (l, m) = err_line(&DEMO.replace("3 2, 3 (1) : 2", "3 4, 3 (1) : 2"));
         assert_eq!(l, 40, "{m}");
         assert!(m.contains("term 4 of input 2"), "{m}");
-        let (l, m) = err_line(&TIPPER.replace("Range=[0 30]", "Range=[30 0]"));
+        let (l, m) = err_line(&DEMO.replace("Range=[0 40]", "Range=[40 0]"));
         assert_eq!(l, 31, "{m}");
         assert!(m.contains("min > max"), "{m}");
-        let (l, m) = err_line(&TIPPER.replace("[1.5 10]", "[1.5 ten]"));
+        let (l, m) = err_line(&DEMO.replace("[1.5 10]", "[1.5 ten]"));
         assert_eq!(l, 20, "{m}");
         assert!(m.contains("'ten' is not a number"), "{m}");
-        let (l, m) = err_line(&TIPPER.replace("AndMethod='min'", "AndMethod='einstein'"));
+        let (l, m) = err_line(&DEMO.replace("AndMethod='min'", "AndMethod='einstein'"));
         assert_eq!(l, 8, "{m}");
         assert!(m.contains("unknown AndMethod 'einstein'"), "{m}");
-        let (l, m) = err_line(&TIPPER.replace("[0 5 10]", "[0 5]"));
+        let (l, m) = err_line(&DEMO.replace("[0 5 10]", "[0 5]"));
         assert_eq!(l, 33, "{m}");
         assert!(m.contains("trimf takes 3 parameters, got 2"), "{m}");
-        let (l, m) = err_line(&TIPPER.replace("NumRules=3", "NumRules=4"));
+        let (l, m) = err_line(&DEMO.replace("NumRules=3", "NumRules=4"));
         assert_eq!(l, 37, "{m}");
         assert!(m.contains("NumRules=4"), "{m}");
-        let (l, m) = err_line(&TIPPER.replace("NumInputs=2", "NumInputs=3"));
+        let (l, m) = err_line(&DEMO.replace("NumInputs=2", "NumInputs=3"));
         assert_eq!(l, 5, "{m}");
         assert!(m.contains("[Input3] is missing"), "{m}");
         let (l, m) = err_line("");
