@@ -20,7 +20,7 @@ pub struct Problem {
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     /// The scenario file could not be read.
-    #[error("{}: cannot read scenario: {source}", path.display())]
+    #[error("{}: cannot read scenario", path.display())]
     Io {
         /// The file.
         path: PathBuf,
