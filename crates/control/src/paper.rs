@@ -221,23 +221,12 @@ impl PaperFuzzyParams {
             "must be in [0, 1]",
         )?;
         check_non_negative(C, "engage_decel_mps2", self.engage_decel_mps2)?;
-        check_non_negative(C, "slip_rate_limit_per_s", self.slip_rate_limit_per_s)?;
-        check_non_negative(C, "cap_mu_decay_per_s", self.cap_mu_decay_per_s)?;
-        check_range(
+        crate::baseline::validate_cap(
             C,
-            "cap_release_slip",
+            self.slip_rate_limit_per_s,
+            self.cap_mu_decay_per_s,
             self.cap_release_slip,
-            0.0,
-            1.0,
-            "must be in [0, 1]",
-        )?;
-        check_range(
-            C,
-            "cap_engage_slip",
             self.cap_engage_slip,
-            0.0,
-            1.0,
-            "must be in [0, 1]",
         )?;
         check_positive(C, "slope_min_slip_delta", self.slope_min_slip_delta)?;
         Ok(())

@@ -80,23 +80,12 @@ impl BangBangParams {
         check_range(C, "slip_ref", self.slip_ref, 0.0, 1.0, "must be in [0, 1]")?;
         check_positive(C, "rate_pa_per_s", self.rate_pa_per_s)?;
         check_non_negative(C, "cutout_speed_mps", self.cutout_speed_mps)?;
-        check_non_negative(C, "slip_rate_limit_per_s", self.slip_rate_limit_per_s)?;
-        check_non_negative(C, "cap_mu_decay_per_s", self.cap_mu_decay_per_s)?;
-        check_range(
+        crate::baseline::validate_cap(
             C,
-            "cap_release_slip",
+            self.slip_rate_limit_per_s,
+            self.cap_mu_decay_per_s,
             self.cap_release_slip,
-            0.0,
-            1.0,
-            "must be in [0, 1]",
-        )?;
-        check_range(
-            C,
-            "cap_engage_slip",
             self.cap_engage_slip,
-            0.0,
-            1.0,
-            "must be in [0, 1]",
         )?;
         Ok(())
     }

@@ -163,23 +163,12 @@ impl BoschParams {
             });
         }
         check_positive(C, "lock_memory_s", self.lock_memory_s)?;
-        check_non_negative(C, "slip_rate_limit_per_s", self.slip_rate_limit_per_s)?;
-        check_non_negative(C, "cap_mu_decay_per_s", self.cap_mu_decay_per_s)?;
-        check_range(
+        crate::baseline::validate_cap(
             C,
-            "cap_release_slip",
+            self.slip_rate_limit_per_s,
+            self.cap_mu_decay_per_s,
             self.cap_release_slip,
-            0.0,
-            1.0,
-            "must be in [0, 1]",
-        )?;
-        check_range(
-            C,
-            "cap_engage_slip",
             self.cap_engage_slip,
-            0.0,
-            1.0,
-            "must be in [0, 1]",
         )?;
         Ok(())
     }

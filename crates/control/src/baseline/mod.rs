@@ -27,6 +27,23 @@ pub(crate) fn modulating(command_pa: f64, ceiling_pa: f64) -> f64 {
     }
 }
 
+/// Checks the four settings of [`SlipRateCap`] as every controller that uses it names them
+/// (`slip_rate_limit_per_s`, `cap_mu_decay_per_s`, `cap_release_slip`, `cap_engage_slip`).
+pub(crate) fn validate_cap(
+    controller: &'static str,
+    limit_per_s: f64,
+    mu_decay_per_s: f64,
+    release_slip: f64,
+    engage_slip: f64,
+) -> Result<(), crate::error::ControlError> {
+    use crate::error::{check_non_negative, check_range};
+    check_non_negative(controller, "slip_rate_limit_per_s", limit_per_s)?;
+    check_non_negative(controller, "cap_mu_decay_per_s", mu_decay_per_s)?;
+    let unit = "must be in [0, 1]";
+    check_range(controller, "cap_release_slip", release_slip, 0.0, 1.0, unit)?;
+    check_range(controller, "cap_engage_slip", engage_slip, 0.0, 1.0, unit)
+}
+
 /// The slip-rate cap the baselines share with the paper's controller (a guard, not a control law;
 /// see `PaperFuzzyParams::slip_rate_limit_per_s`): the command is capped at
 /// `P̂ + ṡ_max·Iw·v̂/(re·KB)` with `P̂ = µ̂_hold·Fz·re/KB`, the pressure the estimated friction

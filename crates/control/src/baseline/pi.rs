@@ -103,23 +103,12 @@ impl PiParams {
             1.0,
             "must be in [0, 1]",
         )?;
-        check_non_negative(C, "slip_rate_limit_per_s", self.slip_rate_limit_per_s)?;
-        check_non_negative(C, "cap_mu_decay_per_s", self.cap_mu_decay_per_s)?;
-        check_range(
+        crate::baseline::validate_cap(
             C,
-            "cap_release_slip",
+            self.slip_rate_limit_per_s,
+            self.cap_mu_decay_per_s,
             self.cap_release_slip,
-            0.0,
-            1.0,
-            "must be in [0, 1]",
-        )?;
-        check_range(
-            C,
-            "cap_engage_slip",
             self.cap_engage_slip,
-            0.0,
-            1.0,
-            "must be in [0, 1]",
         )?;
         check_non_negative(C, "gain_speed_ref_mps", self.gain_speed_ref_mps)?;
         Ok(())
