@@ -132,6 +132,19 @@ pub enum MembershipFn {
 
 /// The logistic function as MATLAB writes it: `1 / (1 + exp(−a(x−c)))`.
 #[inline]
+/// Checks that the breakpoints of a piecewise MF are in order (`a <= b <= c [<= d]`).
+fn ordered(name: &str, p: &[f64]) -> Result<(), MfError> {
+    if p.windows(2).all(|w| w[0] <= w[1]) {
+        return Ok(());
+    }
+    let letters = ["a", "b", "c", "d"][..p.len()].join(" <= ");
+    let got: Vec<String> = p.iter().map(|x| x.to_string()).collect();
+    Err(MfError::Invalid(format!(
+        "{name} parameters must satisfy {letters}, got [{}]",
+        got.join(" ")
+    )))
+}
+
 fn sig(a: f64, c: f64, x: f64) -> f64 {
     1.0 / (1.0 + (-a * (x - c)).exp())
 }
@@ -223,12 +236,7 @@ impl MembershipFn {
         let p = params;
         let mf = match lname.as_str() {
             "trimf" => {
-                if !(p[0] <= p[1] && p[1] <= p[2]) {
-                    return Err(MfError::Invalid(format!(
-                        "trimf parameters must satisfy a <= b <= c, got [{} {} {}]",
-                        p[0], p[1], p[2]
-                    )));
-                }
+                ordered("trimf", p)?;
                 Self::Trimf {
                     a: p[0],
                     b: p[1],
@@ -236,12 +244,7 @@ impl MembershipFn {
                 }
             }
             "trapmf" => {
-                if !(p[0] <= p[1] && p[1] <= p[2] && p[2] <= p[3]) {
-                    return Err(MfError::Invalid(format!(
-                        "trapmf parameters must satisfy a <= b <= c <= d, got [{} {} {} {}]",
-                        p[0], p[1], p[2], p[3]
-                    )));
-                }
+                ordered("trapmf", p)?;
                 Self::Trapmf {
                     a: p[0],
                     b: p[1],
@@ -293,12 +296,7 @@ impl MembershipFn {
                 c2: p[3],
             },
             "pimf" => {
-                if !(p[0] <= p[1] && p[1] <= p[2] && p[2] <= p[3]) {
-                    return Err(MfError::Invalid(format!(
-                        "pimf parameters must satisfy a <= b <= c <= d, got [{} {} {} {}]",
-                        p[0], p[1], p[2], p[3]
-                    )));
-                }
+                ordered("pimf", p)?;
                 Self::Pimf {
                     a: p[0],
                     b: p[1],

@@ -168,6 +168,29 @@ macro_rules! num_scaled {
     };
 }
 
+/// The scenario keys of the slip-rate cap, shared by paper-fuzzy, bang-bang, pi and bosch.
+const CAP_KEYS: [&str; 4] = [
+    "slip_rate_limit_per_s",
+    "cap_mu_decay_per_s",
+    "cap_release_slip",
+    "cap_engage_slip",
+];
+
+/// Sets one of the [`CAP_KEYS`] on a controller's four cap fields (limit, decay, release, engage).
+fn cap_key(
+    p: &mut Problems<'_>,
+    key: &str,
+    v: &Sp<toml::Value>,
+    (limit, decay, release, engage): (&mut f64, &mut f64, &mut f64, &mut f64),
+) {
+    match key {
+        "slip_rate_limit_per_s" => num!(p, key, v, *limit, 0.0, 1e4),
+        "cap_mu_decay_per_s" => num!(p, key, v, *decay, 0.0, 1e4),
+        "cap_release_slip" => num!(p, key, v, *release, 0.0, 1.0),
+        _ => num!(p, key, v, *engage, 0.0, 1.0),
+    }
+}
+
 /// Builds the controller configuration (`None` when `[controller]` is absent: paper-fuzzy).
 pub(crate) fn config(
     p: &mut Problems<'_>,
@@ -223,10 +246,15 @@ pub(crate) fn config(
                     "cutout_speed_mps" => num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0),
                     "slip_ref" => num!(p, key, v, x.slip_ref, 0.0, 1.0),
                     "rate_bar_per_s" => num_scaled!(p, key, v, x.rate_pa_per_s, 1e-3, 1e6, b),
-                    "slip_rate_limit_per_s" => num!(p, key, v, x.slip_rate_limit_per_s, 0.0, 1e4),
-                    "cap_mu_decay_per_s" => num!(p, key, v, x.cap_mu_decay_per_s, 0.0, 1e4),
-                    "cap_release_slip" => num!(p, key, v, x.cap_release_slip, 0.0, 1.0),
-                    "cap_engage_slip" => num!(p, key, v, x.cap_engage_slip, 0.0, 1.0),
+                    k if CAP_KEYS.contains(&k) => {
+                        let cap = (
+                            &mut x.slip_rate_limit_per_s,
+                            &mut x.cap_mu_decay_per_s,
+                            &mut x.cap_release_slip,
+                            &mut x.cap_engage_slip,
+                        );
+                        cap_key(p, key, v, cap);
+                    }
                     _ => break 'k false,
                 }
                 true
@@ -239,10 +267,15 @@ pub(crate) fn config(
                     "kp_bar" => num_scaled!(p, key, v, x.kp_pa, 0.0, 1e6, b),
                     "ki_bar_per_s" => num_scaled!(p, key, v, x.ki_pa_per_s, 0.0, 1e8, b),
                     "reset_slip" => num!(p, key, v, x.reset_slip, 0.0, 1.0),
-                    "slip_rate_limit_per_s" => num!(p, key, v, x.slip_rate_limit_per_s, 0.0, 1e4),
-                    "cap_mu_decay_per_s" => num!(p, key, v, x.cap_mu_decay_per_s, 0.0, 1e4),
-                    "cap_release_slip" => num!(p, key, v, x.cap_release_slip, 0.0, 1.0),
-                    "cap_engage_slip" => num!(p, key, v, x.cap_engage_slip, 0.0, 1.0),
+                    k if CAP_KEYS.contains(&k) => {
+                        let cap = (
+                            &mut x.slip_rate_limit_per_s,
+                            &mut x.cap_mu_decay_per_s,
+                            &mut x.cap_release_slip,
+                            &mut x.cap_engage_slip,
+                        );
+                        cap_key(p, key, v, cap);
+                    }
                     "gain_speed_ref_mps" => num!(p, key, v, x.gain_speed_ref_mps, 0.0, 100.0),
                     _ => break 'k false,
                 }
@@ -277,10 +310,15 @@ pub(crate) fn config(
                             x.above_lock_slowdown = n.round() as u32;
                         }
                     }
-                    "slip_rate_limit_per_s" => num!(p, key, v, x.slip_rate_limit_per_s, 0.0, 1e4),
-                    "cap_mu_decay_per_s" => num!(p, key, v, x.cap_mu_decay_per_s, 0.0, 1e4),
-                    "cap_release_slip" => num!(p, key, v, x.cap_release_slip, 0.0, 1.0),
-                    "cap_engage_slip" => num!(p, key, v, x.cap_engage_slip, 0.0, 1.0),
+                    k if CAP_KEYS.contains(&k) => {
+                        let cap = (
+                            &mut x.slip_rate_limit_per_s,
+                            &mut x.cap_mu_decay_per_s,
+                            &mut x.cap_release_slip,
+                            &mut x.cap_engage_slip,
+                        );
+                        cap_key(p, key, v, cap);
+                    }
                     _ => break 'k false,
                 }
                 true
@@ -331,10 +369,15 @@ fn paper_key(
         "engage_decel_mps2" => num!(p, key, v, x.engage_decel_mps2, 0.0, 1e4),
         "slope_min_slip_delta" => num!(p, key, v, x.slope_min_slip_delta, 0.0, 1.0),
         "freeze_wheel_speed_mps" => num!(p, key, v, x.freeze_wheel_speed_mps, 0.0, 100.0),
-        "slip_rate_limit_per_s" => num!(p, key, v, x.slip_rate_limit_per_s, 0.0, 1e4),
-        "cap_mu_decay_per_s" => num!(p, key, v, x.cap_mu_decay_per_s, 0.0, 1e4),
-        "cap_release_slip" => num!(p, key, v, x.cap_release_slip, 0.0, 1.0),
-        "cap_engage_slip" => num!(p, key, v, x.cap_engage_slip, 0.0, 1.0),
+        k if CAP_KEYS.contains(&k) => {
+            let cap = (
+                &mut x.slip_rate_limit_per_s,
+                &mut x.cap_mu_decay_per_s,
+                &mut x.cap_release_slip,
+                &mut x.cap_engage_slip,
+            );
+            cap_key(p, key, v, cap);
+        }
         "wheel_notches" => {
             if let Some(n) = number(p, key, v, 0.0, 10000.0) {
                 x.wheel_notches = n.round() as u32;
