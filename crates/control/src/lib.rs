@@ -54,10 +54,13 @@
 pub mod baseline;
 mod error;
 pub mod estimate;
+mod front_end;
 mod fuzzy_block;
 pub mod input;
 mod model;
 mod paper;
+#[cfg(feature = "serde")]
+pub mod serde_units;
 pub mod shipped;
 
 use absbench_core::Controller;
@@ -68,9 +71,15 @@ pub use estimate::RlsVariant;
 pub use model::BenchModel;
 pub use paper::{PaperFuzzy, PaperFuzzyParams, RoadInput};
 
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use absbench_fuzzy::Fis;
 use baseline::{
-    BangBang, BangBangParams, Bosch, BoschParams, Oracle, OracleParams, PassThrough, Pi, PiParams,
+    BangBang, BangBangParams, Bosch, BoschParams, Oracle, OracleParams, PassThrough,
+    PassThroughParams, Pi, PiParams,
 };
+use estimate::ObserverParams;
 
 /// The kinds of controller this crate builds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -129,9 +138,8 @@ impl std::fmt::Display for ControllerKind {
 /// A controller with its parameters: what [`build`] builds.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ControllerConfig {
-    /// `none` (the demand is clipped to the default model's maximum pressure; use
-    /// [`baseline::PassThrough::new`] directly for another model).
-    None,
+    /// `none` (the demand is clipped to the model's maximum pressure).
+    None(PassThroughParams),
     /// `paper-fuzzy`.
     PaperFuzzy(PaperFuzzyParams),
     /// `bang-bang`.
@@ -149,7 +157,7 @@ impl ControllerConfig {
     #[must_use]
     pub fn default_for(kind: ControllerKind) -> Self {
         match kind {
-            ControllerKind::None => Self::None,
+            ControllerKind::None => Self::None(PassThroughParams::default()),
             ControllerKind::PaperFuzzy => Self::PaperFuzzy(PaperFuzzyParams::default()),
             ControllerKind::BangBang => Self::BangBang(BangBangParams::default()),
             ControllerKind::Pi => Self::Pi(PiParams::default()),
@@ -162,7 +170,7 @@ impl ControllerConfig {
     #[must_use]
     pub fn kind(&self) -> ControllerKind {
         match self {
-            Self::None => ControllerKind::None,
+            Self::None(_) => ControllerKind::None,
             Self::PaperFuzzy(_) => ControllerKind::PaperFuzzy,
             Self::BangBang(_) => ControllerKind::BangBang,
             Self::Pi(_) => ControllerKind::Pi,
@@ -171,29 +179,87 @@ impl ControllerConfig {
         }
     }
 
-    /// The bench model inside the configuration (`None` for [`ControllerConfig::None`]).
+    /// The bench model inside the configuration: the bench the controller runs on.
     #[must_use]
-    pub fn model(&self) -> Option<&BenchModel> {
+    pub fn model(&self) -> &BenchModel {
         match self {
-            Self::None => None,
-            Self::PaperFuzzy(p) => Some(&p.model),
-            Self::BangBang(p) => Some(&p.model),
-            Self::Pi(p) => Some(&p.model),
-            Self::Bosch(p) => Some(&p.model),
-            Self::Oracle(p) => Some(&p.model),
+            Self::None(p) => &p.model,
+            Self::PaperFuzzy(p) => &p.model,
+            Self::BangBang(p) => &p.model,
+            Self::Pi(p) => &p.model,
+            Self::Bosch(p) => &p.model,
+            Self::Oracle(p) => &p.model,
         }
     }
 
-    /// Replaces the bench model inside the configuration (e.g. with the scenario's); no effect on
-    /// [`ControllerConfig::None`].
+    /// Sets the bench the controller runs on: its model and its sample time (the runner's
+    /// control period), s. Every kind carries both.
+    pub fn set_bench(&mut self, model: BenchModel, sample_time_s: f64) {
+        let (m, st) = match self {
+            Self::None(p) => (&mut p.model, &mut p.sample_time_s),
+            Self::PaperFuzzy(p) => (&mut p.model, &mut p.sample_time_s),
+            Self::BangBang(p) => (&mut p.model, &mut p.sample_time_s),
+            Self::Pi(p) => (&mut p.model, &mut p.sample_time_s),
+            Self::Bosch(p) => (&mut p.model, &mut p.sample_time_s),
+            Self::Oracle(p) => (&mut p.model, &mut p.sample_time_s),
+        };
+        *m = model;
+        *st = sample_time_s;
+    }
+
+    /// Replaces the bench model inside the configuration (e.g. with the scenario's).
     pub fn set_model(&mut self, model: BenchModel) {
+        let st = self.sample_time_s();
+        self.set_bench(model, st);
+    }
+
+    /// The nominal sample time, s.
+    #[must_use]
+    pub fn sample_time_s(&self) -> f64 {
         match self {
-            Self::None => {}
-            Self::PaperFuzzy(p) => p.model = model,
-            Self::BangBang(p) => p.model = model,
-            Self::Pi(p) => p.model = model,
-            Self::Bosch(p) => p.model = model,
-            Self::Oracle(p) => p.model = model,
+            Self::None(p) => p.sample_time_s,
+            Self::PaperFuzzy(p) => p.sample_time_s,
+            Self::BangBang(p) => p.sample_time_s,
+            Self::Pi(p) => p.sample_time_s,
+            Self::Bosch(p) => p.sample_time_s,
+            Self::Oracle(p) => p.sample_time_s,
+        }
+    }
+
+    /// The estimator settings, for the kinds that use the paper's estimator chain.
+    #[must_use]
+    pub fn estimator(&self) -> Option<&ObserverParams> {
+        match self {
+            Self::PaperFuzzy(p) => Some(&p.estimator),
+            Self::BangBang(p) => Some(&p.estimator),
+            Self::Pi(p) => Some(&p.estimator),
+            Self::Bosch(p) => Some(&p.estimator),
+            Self::None(_) | Self::Oracle(_) => None,
+        }
+    }
+
+    /// The estimator settings, mutable (see [`ControllerConfig::estimator`]).
+    pub fn estimator_mut(&mut self) -> Option<&mut ObserverParams> {
+        match self {
+            Self::PaperFuzzy(p) => Some(&mut p.estimator),
+            Self::BangBang(p) => Some(&mut p.estimator),
+            Self::Pi(p) => Some(&mut p.estimator),
+            Self::Bosch(p) => Some(&mut p.estimator),
+            Self::None(_) | Self::Oracle(_) => None,
+        }
+    }
+
+    /// Below this speed the controller hands the driver's demand back, m/s (`none`: 0, it never
+    /// modulates).
+    #[must_use]
+    pub fn cutout_speed_mps(&self) -> f64 {
+        match self {
+            Self::None(_) => 0.0,
+            Self::PaperFuzzy(p) => p.cutout_speed_mps,
+            Self::BangBang(p) => p.cutout_speed_mps,
+            Self::Pi(p) => p.cutout_speed_mps,
+            Self::Bosch(p) => p.cutout_speed_mps,
+            Self::Oracle(p) => p.cutout_speed_mps,
         }
     }
 
@@ -204,7 +270,7 @@ impl ControllerConfig {
     /// [`ControlError::InvalidParam`] naming the first bad field.
     pub fn validate(&self) -> Result<(), ControlError> {
         match self {
-            Self::None => Ok(()),
+            Self::None(p) => p.validate(),
             Self::PaperFuzzy(p) => p.validate(),
             Self::BangBang(p) => p.validate(),
             Self::Pi(p) => p.validate(),
@@ -221,13 +287,90 @@ impl ControllerConfig {
 /// [`ControlError::InvalidParam`] for a bad parameter; [`ControlError::FisLoad`] and
 /// [`ControlError::FisShape`] for a `.fis` file that cannot be used.
 pub fn build(config: &ControllerConfig) -> Result<Box<dyn Controller>, ControlError> {
-    Ok(match config {
-        ControllerConfig::None => Box::new(PassThrough::new(&BenchModel::default())),
-        ControllerConfig::PaperFuzzy(p) => Box::new(PaperFuzzy::new(p)?),
-        ControllerConfig::BangBang(p) => Box::new(BangBang::new(p)?),
-        ControllerConfig::Pi(p) => Box::new(Pi::new(p)?),
-        ControllerConfig::Bosch(p) => Box::new(Bosch::new(p)?),
-        ControllerConfig::Oracle(p) => Box::new(Oracle::new(p)?),
+    ControllerPlan::new(config.clone())?.build()
+}
+
+/// One fuzzy system of a plan: where it came from and the parsed system.
+#[derive(Debug, Clone)]
+pub struct LoadedFis {
+    /// The file, or `<shipped NAME>` for an embedded one.
+    pub path: PathBuf,
+    /// The parsed system (shared: building a controller clones it, never re-reads the file).
+    pub fis: Arc<Fis>,
+}
+
+/// A validated controller configuration with its fuzzy systems loaded, each `.fis` file read
+/// and checked once: what a runner builds its controller from, as many times as it needs.
+#[derive(Debug, Clone)]
+pub struct ControllerPlan {
+    config: ControllerConfig,
+    /// The paper controller's road-type and pressure systems.
+    paper_systems: Option<(LoadedFis, LoadedFis)>,
+}
+
+impl ControllerPlan {
+    /// Validates `config` and loads (and checks) its fuzzy systems.
+    ///
+    /// # Errors
+    ///
+    /// As [`build`].
+    pub fn new(config: ControllerConfig) -> Result<Self, ControlError> {
+        config.validate()?;
+        let paper_systems = match &config {
+            ControllerConfig::PaperFuzzy(p) => Some(paper::load_systems(p)?),
+            _ => None,
+        };
+        Ok(Self {
+            config,
+            paper_systems,
+        })
+    }
+
+    /// The configuration.
+    #[must_use]
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+
+    /// The fuzzy systems the plan loaded (road type, pressure), for the paper's controller.
+    #[must_use]
+    pub fn paper_systems(&self) -> Option<(&LoadedFis, &LoadedFis)> {
+        self.paper_systems.as_ref().map(|(r, p)| (r, p))
+    }
+
+    /// Builds a fresh controller (no file is read).
+    ///
+    /// # Errors
+    ///
+    /// [`ControlError::InvalidParam`] or [`ControlError::FisShape`] (never for a plan made by
+    /// [`ControllerPlan::new`], which checks both).
+    pub fn build(&self) -> Result<Box<dyn Controller>, ControlError> {
+        Ok(match (&self.config, &self.paper_systems) {
+            (ControllerConfig::None(p), _) => {
+                p.validate()?;
+                Box::new(PassThrough::with_params(p))
+            }
+            (ControllerConfig::PaperFuzzy(p), Some((road, pressure))) => {
+                Box::new(PaperFuzzy::from_loaded(p, road, pressure)?)
+            }
+            (ControllerConfig::PaperFuzzy(p), None) => Box::new(PaperFuzzy::new(p)?),
+            (ControllerConfig::BangBang(p), _) => Box::new(BangBang::new(p)?),
+            (ControllerConfig::Pi(p), _) => Box::new(Pi::new(p)?),
+            (ControllerConfig::Bosch(p), _) => Box::new(Bosch::new(p)?),
+            (ControllerConfig::Oracle(p), _) => Box::new(Oracle::new(p)?),
+        })
+    }
+}
+
+/// Reads a `.fis` file (for [`LoadedFis`]).
+pub(crate) fn read_fis(path: &Path) -> Result<LoadedFis, ControlError> {
+    let fis = Fis::from_path(path).map_err(|source| ControlError::FisLoad {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(LoadedFis {
+        path: path.to_path_buf(),
+        fis: Arc::new(fis),
     })
 }
 

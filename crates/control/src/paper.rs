@@ -1,19 +1,25 @@
 //! The paper's fuzzy ABS controller (Cabrera et al. 2005, Fig. 5).
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use absbench_core::{BrakeCommand, Controller, Measurement, Signals, fault, units::BAR_TO_PA};
 use absbench_fuzzy::Fis;
 
-use crate::baseline::SlipRateCap;
+use crate::LoadedFis;
 use crate::error::{ControlError, check_non_negative, check_positive, check_range};
-use crate::estimate::{Observer, ObserverParams, RlsVariant};
+use crate::estimate::{Observer, ObserverParams};
+use crate::front_end::{CapSettings, FrontEnd};
 use crate::fuzzy_block::FuzzyBlock;
-use crate::input::InputGuard;
 use crate::model::BenchModel;
 use crate::shipped;
 
 /// The second input of the road-type block.
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "lowercase")
+)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum RoadInput {
     /// Slip ŝ (paper Fig. 8(a)); the paper's choice for the controller (Fig. 5).
@@ -45,44 +51,22 @@ impl RoadInput {
 }
 
 /// Parameters of [`PaperFuzzy`]. `Default` is the paper's controller with MODEL.md's numbers.
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 #[derive(Debug, Clone, PartialEq)]
 pub struct PaperFuzzyParams {
     /// The controller's model of the bench (Table V).
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub model: BenchModel,
     /// Sample time tm, s; used when the runner's `dt_s` is invalid. Default 0.01 s (paper).
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub sample_time_s: f64,
-    /// RLS covariance update (eq. 5). Default [`RlsVariant::Paper`].
-    pub rls: RlsVariant,
-    /// RLS forgetting factor λ ∈ (0, 1]. Default 0.9 (paper).
-    pub forgetting: f64,
-    /// RLS initial covariance P(0). Default 10 (paper).
-    pub initial_covariance: f64,
-    /// Covariance boost c of the paper's eq. 5. Default 1000 (paper).
-    pub covariance_boost: f64,
-    /// Estimator freeze threshold on ŝ (see [`ObserverParams::freeze_slip`]). Default 0.9.
-    pub freeze_slip: f64,
-    /// Clamp of µ̂, `[0, mu_max]`. Default 1.5.
-    pub mu_max: f64,
-    /// RLS freeze below this wheel speed ω·re, m/s (see
-    /// [`ObserverParams::freeze_wheel_speed_mps`]). Default 0.5 m/s.
-    pub freeze_wheel_speed_mps: f64,
-    /// Skip the RLS update on a held wheel-speed reading (see
-    /// [`ObserverParams::skip_stale_readings`]). Default `true`.
-    pub skip_stale_readings: bool,
-    /// Mean pressure over the interval in Y (see [`ObserverParams::pressure_average`]).
-    /// Default `true`.
-    pub pressure_average: bool,
-    /// Notches on the wheel-speed disc, 0 if unknown (see [`ObserverParams::wheel_notches`]).
-    /// Default 100 (the bench's disc; the runner passes the scenario's `sensors.wheel_notches`).
-    pub wheel_notches: u32,
-    /// Pressure-sensor zero calibration (see
-    /// [`ObserverParams::pressure_zero_settle_samples`]); 0 = off. Default 20.
-    pub pressure_zero_settle_samples: u32,
-    /// Free-rolling re-anchor of v̂ (see [`ObserverParams::free_rolling_samples`]); 0 = off.
-    /// Default 10.
-    pub free_rolling_samples: u32,
-    /// Raise v̂ to ω·re when below it (see [`ObserverParams::wheel_speed_floor`]). Default `true`.
-    pub wheel_speed_floor: bool,
+    /// The estimator chain (RLS eq. 4–5, v̂ eq. 6, ŝ eq. 1) and its guards; `[controller.estimator]`
+    /// in a scenario. Default [`ObserverParams::default`] (the paper's λ = 0.9, P(0) = 10, c = 1000).
+    pub estimator: ObserverParams,
     /// Second input of the road-type block. Default [`RoadInput::Slip`].
     pub road_input: RoadInput,
     /// s_ref = `slip_ref_gain`·road type. Default 0.3 (paper).
@@ -132,23 +116,10 @@ pub struct PaperFuzzyParams {
 
 impl Default for PaperFuzzyParams {
     fn default() -> Self {
-        let obs = ObserverParams::default();
         Self {
             model: BenchModel::default(),
             sample_time_s: 0.01,
-            rls: obs.rls,
-            forgetting: obs.forgetting,
-            initial_covariance: obs.initial_covariance,
-            covariance_boost: obs.covariance_boost,
-            freeze_slip: obs.freeze_slip,
-            mu_max: obs.mu_max,
-            freeze_wheel_speed_mps: obs.freeze_wheel_speed_mps,
-            skip_stale_readings: obs.skip_stale_readings,
-            pressure_average: obs.pressure_average,
-            wheel_notches: obs.wheel_notches,
-            pressure_zero_settle_samples: obs.pressure_zero_settle_samples,
-            free_rolling_samples: obs.free_rolling_samples,
-            wheel_speed_floor: obs.wheel_speed_floor,
+            estimator: ObserverParams::default(),
             road_input: RoadInput::Slip,
             slip_ref_gain: 0.3,
             cutout_speed_mps: 3.0,
@@ -166,24 +137,20 @@ impl Default for PaperFuzzyParams {
 }
 
 impl PaperFuzzyParams {
+    /// The slip-rate cap's settings.
+    pub(crate) fn cap_settings(&self) -> CapSettings {
+        CapSettings {
+            limit_per_s: self.slip_rate_limit_per_s,
+            mu_decay_per_s: self.cap_mu_decay_per_s,
+            release_slip: self.cap_release_slip,
+            engage_slip: self.cap_engage_slip,
+        }
+    }
+
     /// The estimator settings contained in these parameters.
     #[must_use]
     pub fn observer_params(&self) -> ObserverParams {
-        ObserverParams {
-            rls: self.rls,
-            forgetting: self.forgetting,
-            initial_covariance: self.initial_covariance,
-            covariance_boost: self.covariance_boost,
-            freeze_slip: self.freeze_slip,
-            mu_max: self.mu_max,
-            freeze_wheel_speed_mps: self.freeze_wheel_speed_mps,
-            skip_stale_readings: self.skip_stale_readings,
-            pressure_average: self.pressure_average,
-            wheel_notches: self.wheel_notches,
-            pressure_zero_settle_samples: self.pressure_zero_settle_samples,
-            free_rolling_samples: self.free_rolling_samples,
-            wheel_speed_floor: self.wheel_speed_floor,
-        }
+        self.estimator
     }
 
     /// Checks every numeric field (not the `.fis` files: [`PaperFuzzy::new`] loads those).
@@ -221,16 +188,50 @@ impl PaperFuzzyParams {
             "must be in [0, 1]",
         )?;
         check_non_negative(C, "engage_decel_mps2", self.engage_decel_mps2)?;
-        crate::baseline::validate_cap(
-            C,
-            self.slip_rate_limit_per_s,
-            self.cap_mu_decay_per_s,
-            self.cap_release_slip,
-            self.cap_engage_slip,
-        )?;
+        self.cap_settings().validate(C)?;
         check_positive(C, "slope_min_slip_delta", self.slope_min_slip_delta)?;
         Ok(())
     }
+}
+
+/// Loads the road-type and pressure systems `params` names (the user's files or the shipped ones),
+/// each once, and checks that each fits its block.
+pub(crate) fn load_systems(
+    params: &PaperFuzzyParams,
+) -> Result<(LoadedFis, LoadedFis), ControlError> {
+    let (road_text, road_name) = match params.road_input {
+        RoadInput::Slip => (shipped::ROAD_TYPE_FIS, shipped::ROAD_TYPE_FIS_NAME),
+        RoadInput::Slope => (
+            shipped::ROAD_TYPE_SLOPE_FIS,
+            shipped::ROAD_TYPE_SLOPE_FIS_NAME,
+        ),
+    };
+    let load = |path: Option<&Path>, text: &str, name: &str| -> Result<LoadedFis, ControlError> {
+        match path {
+            Some(p) => crate::read_fis(p),
+            None => {
+                let path = PathBuf::from(format!("<shipped {name}>"));
+                let fis = Fis::parse(text).map_err(|source| ControlError::FisLoad {
+                    path: path.clone(),
+                    source,
+                })?;
+                Ok(LoadedFis {
+                    path,
+                    fis: Arc::new(fis),
+                })
+            }
+        }
+    };
+    let road = load(params.road_fis.as_deref(), road_text, road_name)?;
+    let pressure = load(
+        params.pressure_fis.as_deref(),
+        shipped::PRESSURE_FIS,
+        shipped::PRESSURE_FIS_NAME,
+    )?;
+    // The shape (and role) checks, once, here.
+    FuzzyBlock::new((*road.fis).clone(), &road.path, "road-type")?;
+    FuzzyBlock::new((*pressure.fis).clone(), &pressure.path, "pressure")?;
+    Ok((road, pressure))
 }
 
 /// The paper's fuzzy ABS controller (Fig. 5), per sample in this order (MODEL.md §3):
@@ -278,8 +279,7 @@ impl PaperFuzzyParams {
 #[derive(Debug)]
 pub struct PaperFuzzy {
     params: PaperFuzzyParams,
-    guard: InputGuard,
-    observer: Observer,
+    front: FrontEnd,
     road: FuzzyBlock,
     pressure: FuzzyBlock,
     state: State,
@@ -295,8 +295,6 @@ struct State {
     prev_slip: f64,
     slope: f64,
     have_prev: bool,
-    /// The slip-rate cap (its peak-hold of µ̂ decays at `cap_mu_decay_per_s`).
-    cap: SlipRateCap,
 }
 
 impl PaperFuzzy {
@@ -348,10 +346,30 @@ impl PaperFuzzy {
         Ok(Self::assemble(params, road, pressure))
     }
 
+    /// Builds the controller from the systems a [`crate::ControllerPlan`] loaded (no file is read).
+    ///
+    /// # Errors
+    ///
+    /// As [`PaperFuzzy::new`], without the file errors.
+    pub fn from_loaded(
+        params: &PaperFuzzyParams,
+        road: &LoadedFis,
+        pressure: &LoadedFis,
+    ) -> Result<Self, ControlError> {
+        params.validate()?;
+        let road = FuzzyBlock::new((*road.fis).clone(), &road.path, "road-type")?;
+        let pressure = FuzzyBlock::new((*pressure.fis).clone(), &pressure.path, "pressure")?;
+        Ok(Self::assemble(params, road, pressure))
+    }
+
     fn assemble(params: &PaperFuzzyParams, road: FuzzyBlock, pressure: FuzzyBlock) -> Self {
         Self {
-            guard: InputGuard::new(&params.model, params.sample_time_s),
-            observer: Observer::new(&params.model, &params.observer_params()),
+            front: FrontEnd::new(
+                &params.model,
+                params.sample_time_s,
+                &params.estimator,
+                params.cap_settings(),
+            ),
             params: params.clone(),
             road,
             pressure,
@@ -368,7 +386,7 @@ impl PaperFuzzy {
     /// The estimator chain (for inspection).
     #[must_use]
     pub fn observer(&self) -> &Observer {
-        &self.observer
+        self.front.observer()
     }
 
     /// Evaluates the road-type block alone at (µ̂, x), x = ŝ or the slope. No allocation.
@@ -410,20 +428,14 @@ impl Controller for PaperFuzzy {
     }
 
     fn reset(&mut self) {
-        self.guard.reset();
-        self.observer.reset();
+        self.front.reset();
         self.state = State::default();
     }
 
     fn step(&mut self, meas: &Measurement, dt_s: f64, signals: &mut Signals) -> BrakeCommand {
-        let input = self.guard.check(meas, dt_s);
-        let mut fault_flags = input.fault;
-        let obs = self
-            .observer
-            .update(input.omega_rad_s, input.pressure_pa, input.dt_s);
-        if obs.reset {
-            fault_flags |= fault::ESTIMATE_RESET;
-        }
+        let front = self.front.step(meas, dt_s);
+        let (input, obs, cap) = (front.input, front.obs, front.cap_pa);
+        let mut fault_flags = front.fault;
         let ceiling = input.ceiling_pa;
 
         // 4–6: road type, reference, errors, pressure block.
@@ -437,24 +449,6 @@ impl Controller for PaperFuzzy {
         let derror = self.state.prev_error.map_or(0.0, |prev| error - prev);
         self.state.prev_error = Some(error);
         let block_pa = self.pressure.eval(error, derror) * BAR_TO_PA;
-
-        // The slip-rate cap, with a peak-hold of µ̂: µ̂ dips whenever the slip swings low in a
-        // cycle, which is not a lower friction potential.
-        let cap = if obs.initialised {
-            self.state.cap.update(
-                &self.params.model,
-                obs.mu,
-                obs.slip,
-                obs.belt_speed_mps,
-                self.params.slip_rate_limit_per_s,
-                self.params.cap_mu_decay_per_s,
-                self.params.cap_release_slip,
-                self.params.cap_engage_slip,
-                input.dt_s,
-            )
-        } else {
-            f64::INFINITY
-        };
 
         // Engagement and cut-out.
         let decel_mps2 = -obs.wheel_accel_rad_s2 * self.params.model.rolling_radius_m;
@@ -491,7 +485,7 @@ impl Controller for PaperFuzzy {
         if input.omega_rad_s.is_some() && obs.initialised {
             self.state.last_command_pa = Some(command_pa);
         }
-        self.observer.note_command(command_pa);
+        self.front.note_command(command_pa);
 
         *signals = Signals {
             mu_est: obs.mu,

@@ -27,7 +27,8 @@ road = "snow"
 
 fn closed_loop(c: &mut Criterion) {
     let scenario = Scenario::parse(SCENARIO, Path::new("bench.toml")).expect("valid scenario");
-    let probe = Runner::new(&scenario).expect("builds");
+    let probe =
+        Runner::new(&absbench_sim::RunPlan::new(&scenario).expect("plans")).expect("builds");
     let mut trace = Trace::with_capacity(probe.trace_capacity());
     let mut probe = probe;
     probe.run_into(&mut trace).expect("runs");
@@ -39,7 +40,9 @@ fn closed_loop(c: &mut Criterion) {
     c.bench_function("closed_loop_10s_10khz", |b| {
         b.iter(|| {
             // Building the bench and controller (parsing the .fis files) is part of a run.
-            let mut runner = Runner::new(black_box(&scenario)).expect("builds");
+            let mut runner =
+                Runner::new(&absbench_sim::RunPlan::new(black_box(&scenario)).expect("plans"))
+                    .expect("builds");
             trace.clear();
             black_box(runner.run_into(&mut trace).expect("runs"));
             black_box(trace.len())
@@ -64,11 +67,16 @@ fn closed_loop_parts(c: &mut Criterion) {
             + extra
             + "[demand]\nconstant_bar = 0.0\n";
         let scenario = Scenario::parse(&text, Path::new("bench.toml")).expect("valid scenario");
-        let mut trace =
-            Trace::with_capacity(Runner::new(&scenario).expect("builds").trace_capacity());
+        let mut trace = Trace::with_capacity(
+            Runner::new(&absbench_sim::RunPlan::new(&scenario).expect("plans"))
+                .expect("builds")
+                .trace_capacity(),
+        );
         c.bench_function(label, |b| {
             b.iter(|| {
-                let mut runner = Runner::new(black_box(&scenario)).expect("builds");
+                let mut runner =
+                    Runner::new(&absbench_sim::RunPlan::new(black_box(&scenario)).expect("plans"))
+                        .expect("builds");
                 trace.clear();
                 black_box(runner.run_into(&mut trace).expect("runs"));
                 black_box(trace.len())

@@ -32,11 +32,17 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod fmt;
 pub mod metrics;
+mod plan;
 pub mod runner;
 pub mod scenario;
+pub mod sink;
 pub mod trace;
 
-pub use runner::{RunError, RunOutput, Runner, SimError, StopReason, run};
+pub use fmt::fmt_num;
+pub use plan::RunPlan;
+pub use runner::{RunControl, RunError, RunOutput, Runner, SimError, StopReason, run};
 pub use scenario::{Problem, Scenario, ScenarioError};
-pub use trace::{Channel, Trace};
+pub use sink::TraceSink;
+pub use trace::{Channel, Tee, Trace};

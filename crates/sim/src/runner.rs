@@ -7,16 +7,50 @@
 //! if k % N_control == 0 { demand = schedule(t); meas = bench.measure(demand);
 //!                         meas.truth = Some(bench.truth()) only if ctrl.wants_truth();
 //!                         cmd = ctrl.step(&meas, control_period_s, &mut signals); check finiteness }
-//! if k % N_record == 0  { trace.push(..) }
+//! if k % N_record == 0  { chunk.push(..); if chunk is full { sink.write_rows(chunk); chunk.clear() } }
 //! bench.step(cmd)       // stops at standstill (belt speed < stop speed)
 //! ```
+//!
+//! Rows go to a [`TraceSink`] in chunks of [`CHUNK_ROWS`] (a file as the run goes, the in-memory
+//! [`Trace`], or both): the loop itself never allocates, whatever the run's length. Once per
+//! control period the runner also checks the stop flag of [`RunControl`] (SIGINT, SIGTERM) and
+//! reports progress.
+
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use absbench_control::ControlError;
 use absbench_core::{BrakeCommand, Controller, Measurement, Signals};
 use absbench_plant::{Bench, BenchState, PlantError, Schedule, StepOutcome};
 
+use crate::plan::RunPlan;
 use crate::scenario::Scenario;
+use crate::sink::TraceSink;
 use crate::trace::{Trace, TrueRow};
+
+/// Rows per chunk handed to the sink (≈ 1 MB of trace at 30 channels).
+pub const CHUNK_ROWS: usize = 4096;
+
+/// How often, in simulated seconds, [`RunControl::progress`] is called.
+pub const PROGRESS_INTERVAL_S: f64 = 0.5;
+
+/// What the caller lets the run know while it goes.
+#[derive(Default)]
+pub struct RunControl<'a> {
+    /// When set (by a signal handler), the run stops at the next control instant with
+    /// [`SimError::Interrupted`]; what was recorded is handed to the sink first.
+    pub stop: Option<&'a AtomicBool>,
+    /// Called with the simulated time every [`PROGRESS_INTERVAL_S`].
+    pub progress: Option<&'a mut dyn FnMut(f64)>,
+}
+
+impl std::fmt::Debug for RunControl<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RunControl")
+            .field("stop", &self.stop)
+            .field("progress", &self.progress.is_some())
+            .finish()
+    }
+}
 
 /// Why a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -46,6 +80,34 @@ pub enum SimError {
     /// The controller could not be built.
     #[error("controller: {0}")]
     Control(#[from] ControlError),
+    /// The run was stopped from outside (SIGINT, SIGTERM) at `t_s`.
+    #[error("interrupted at t = {t_s} s")]
+    Interrupted {
+        /// Simulated time, s.
+        t_s: f64,
+    },
+    /// The trace could not be written (a full disk, a closed pipe).
+    #[error("writing the trace at t = {t_s} s: {source}")]
+    Sink {
+        /// Simulated time, s.
+        t_s: f64,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl SimError {
+    /// The simulated time the run ended at, where the error has one.
+    #[must_use]
+    pub fn at_s(&self) -> Option<f64> {
+        match self {
+            Self::NonFinite { t_s, .. } | Self::Interrupted { t_s } | Self::Sink { t_s, .. } => {
+                Some(*t_s)
+            }
+            Self::Plant(_) | Self::Control(_) => None,
+        }
+    }
 }
 
 /// A failed run: the error and everything recorded before it.
@@ -112,39 +174,39 @@ fn row(s: &BenchState, rolling_radius_m: f64) -> TrueRow {
 }
 
 impl Runner {
-    /// Builds the bench and the scenario's controller.
+    /// Builds the bench and the controller of `plan` (no file is read).
     ///
     /// # Errors
     ///
-    /// [`SimError::Plant`] or [`SimError::Control`] if either cannot be built (e.g. a `.fis` file).
-    pub fn new(scenario: &Scenario) -> Result<Runner, SimError> {
-        let controller = absbench_control::build(&scenario.controller)?;
-        Self::with_controller(scenario, controller)
+    /// [`SimError::Plant`] or [`SimError::Control`] if either cannot be built.
+    pub fn new(plan: &RunPlan) -> Result<Runner, SimError> {
+        let controller = plan.controller.build()?;
+        Self::with_controller(plan, controller)
     }
 
-    /// Builds the bench of `scenario` around a given controller.
+    /// Builds the bench of `plan` around a given controller.
     ///
     /// # Errors
     ///
     /// [`SimError::Plant`] if the bench cannot be built.
     pub fn with_controller(
-        scenario: &Scenario,
+        plan: &RunPlan,
         controller: Box<dyn Controller>,
     ) -> Result<Runner, SimError> {
-        let bench = Bench::new(scenario.bench_config()?)?;
+        let bench = Bench::new(plan.bench.clone())?;
         Ok(Runner {
             bench,
             controller,
-            demand: scenario.demand.clone(),
-            control_period_s: scenario.control_period_s,
-            ticks_per_control: scenario.ticks_per_control(),
-            ticks_per_record: scenario.ticks_per_record(),
-            total_ticks: scenario.total_ticks(),
-            rolling_radius_m: scenario.bench.rolling_radius_m,
+            demand: plan.demand.clone(),
+            control_period_s: plan.control_period_s,
+            ticks_per_control: plan.ticks_per_control,
+            ticks_per_record: plan.ticks_per_record,
+            total_ticks: plan.total_ticks,
+            rolling_radius_m: plan.rolling_radius_m,
         })
     }
 
-    /// The number of samples a full run records (an upper bound, for [`Trace::with_capacity`]).
+    /// The number of samples a full run records (an upper bound).
     #[must_use]
     pub fn trace_capacity(&self) -> usize {
         (self.total_ticks / self.ticks_per_record) as usize + 2
@@ -156,14 +218,52 @@ impl Runner {
         &self.bench
     }
 
-    /// Runs to the end time or standstill, appending samples to `trace`. Does not allocate when `trace`
-    /// has [`Runner::trace_capacity`] spare room.
+    /// Runs to the end time or standstill, appending samples to `trace` (which must have room for
+    /// [`Runner::trace_capacity`] rows for the loop not to allocate).
     ///
     /// # Errors
     ///
     /// [`SimError::NonFinite`] if the command, the belt speed or the wheel speed goes non-finite
     /// (checked once per control period); `trace` keeps what was recorded before.
     pub fn run_into(&mut self, trace: &mut Trace) -> Result<StopReason, SimError> {
+        let mut chunk = Trace::with_capacity(CHUNK_ROWS);
+        self.run_streaming(&mut chunk, trace, &mut RunControl::default())
+    }
+
+    /// Runs to the end time or standstill, handing rows to `sink` in chunks of [`CHUNK_ROWS`]
+    /// through `chunk` (a trace with room for [`CHUNK_ROWS`] rows; the loop allocates nothing
+    /// beyond what the sink does with a chunk).
+    ///
+    /// # Errors
+    ///
+    /// [`SimError::NonFinite`], [`SimError::Interrupted`] (the stop flag), or [`SimError::Sink`];
+    /// in every case the rows recorded before have been handed to the sink (and flushed).
+    pub fn run_streaming(
+        &mut self,
+        chunk: &mut Trace,
+        sink: &mut dyn TraceSink,
+        control: &mut RunControl<'_>,
+    ) -> Result<StopReason, SimError> {
+        chunk.clear();
+        let result = self.run_loop(chunk, sink, control);
+        let t_s = self.bench.t_s();
+        let flushed = hand_over(chunk, sink, t_s).and_then(|()| {
+            sink.flush()
+                .map_err(|source| SimError::Sink { t_s, source })
+        });
+        match (result, flushed) {
+            (Err(e), _) => Err(e),
+            (Ok(_), Err(e)) => Err(e),
+            (Ok(stop), Ok(())) => Ok(stop),
+        }
+    }
+
+    fn run_loop(
+        &mut self,
+        chunk: &mut Trace,
+        sink: &mut dyn TraceSink,
+        control: &mut RunControl<'_>,
+    ) -> Result<StopReason, SimError> {
         let wants_truth = self.controller.wants_truth();
         let mut cmd = BrakeCommand::default();
         let mut meas = Measurement::default();
@@ -171,9 +271,20 @@ impl Runner {
         let mut demand_pa = 0.0;
         let start = self.bench.tick();
         let mut k: u64 = 0;
+        let mut next_progress_s = PROGRESS_INTERVAL_S;
         loop {
             if k.is_multiple_of(self.ticks_per_control) {
-                demand_pa = self.demand.at(self.bench.t_s());
+                let t_s = self.bench.t_s();
+                if control.stop.is_some_and(|f| f.load(Ordering::Relaxed)) {
+                    return Err(SimError::Interrupted { t_s });
+                }
+                if t_s >= next_progress_s {
+                    next_progress_s += PROGRESS_INTERVAL_S;
+                    if let Some(f) = control.progress.as_mut() {
+                        f(t_s);
+                    }
+                }
+                demand_pa = self.demand.at(t_s);
                 meas = self.bench.measure(demand_pa);
                 if wants_truth {
                     meas.truth = Some(self.bench.truth());
@@ -182,7 +293,6 @@ impl Runner {
                     .controller
                     .step(&meas, self.control_period_s, &mut signals);
                 let s = self.bench.state();
-                let t_s = s.t_s;
                 let bad = if !cmd.pressure_pa.is_finite() {
                     Some("pressure_cmd_pa")
                 } else if !s.belt_speed_mps.is_finite() {
@@ -195,25 +305,12 @@ impl Runner {
                     None
                 };
                 if let Some(channel) = bad {
-                    trace.push(
-                        &row(s, self.rolling_radius_m),
-                        &meas,
-                        demand_pa,
-                        &cmd,
-                        &signals,
-                    );
+                    self.record(chunk, sink, &meas, demand_pa, &cmd, &signals)?;
                     return Err(SimError::NonFinite { t_s, channel });
                 }
             }
-            let recorded = k.is_multiple_of(self.ticks_per_record);
-            if recorded {
-                trace.push(
-                    &row(self.bench.state(), self.rolling_radius_m),
-                    &meas,
-                    demand_pa,
-                    &cmd,
-                    &signals,
-                );
+            if k.is_multiple_of(self.ticks_per_record) {
+                self.record(chunk, sink, &meas, demand_pa, &cmd, &signals)?;
             }
             if self.bench.tick() - start >= self.total_ticks {
                 return Ok(StopReason::EndTime);
@@ -221,16 +318,33 @@ impl Runner {
             let outcome = self.bench.step(cmd.pressure_pa);
             k += 1;
             if matches!(outcome, StepOutcome::Stopped) {
-                trace.push(
-                    &row(self.bench.state(), self.rolling_radius_m),
-                    &meas,
-                    demand_pa,
-                    &cmd,
-                    &signals,
-                );
+                self.record(chunk, sink, &meas, demand_pa, &cmd, &signals)?;
                 return Ok(StopReason::Standstill);
             }
         }
+    }
+
+    /// Appends one row to the chunk, handing the chunk to the sink when it is full.
+    fn record(
+        &self,
+        chunk: &mut Trace,
+        sink: &mut dyn TraceSink,
+        meas: &Measurement,
+        demand_pa: f64,
+        cmd: &BrakeCommand,
+        signals: &Signals,
+    ) -> Result<(), SimError> {
+        if chunk.spare_capacity() == 0 {
+            hand_over(chunk, sink, self.bench.t_s())?;
+        }
+        chunk.push(
+            &row(self.bench.state(), self.rolling_radius_m),
+            meas,
+            demand_pa,
+            cmd,
+            signals,
+        );
+        Ok(())
     }
 
     /// Runs to the end and returns the trace.
@@ -239,12 +353,24 @@ impl Runner {
     ///
     /// A [`RunError`] holding the error and the samples recorded before it.
     pub fn run(mut self) -> Result<RunOutput, RunError> {
-        let mut trace = Trace::with_capacity(self.trace_capacity());
-        match self.run_into(&mut trace) {
+        let mut trace = Trace::default();
+        let mut chunk = Trace::with_capacity(CHUNK_ROWS);
+        match self.run_streaming(&mut chunk, &mut trace, &mut RunControl::default()) {
             Ok(stop) => Ok(RunOutput { trace, stop }),
             Err(error) => Err(RunError { trace, error }),
         }
     }
+}
+
+/// Hands the chunk's rows to the sink and empties it (keeping its room).
+fn hand_over(chunk: &mut Trace, sink: &mut dyn TraceSink, t_s: f64) -> Result<(), SimError> {
+    if chunk.is_empty() {
+        return Ok(());
+    }
+    let columns = chunk.columns();
+    let result = sink.write_rows(&columns);
+    chunk.clear();
+    result.map_err(|source| SimError::Sink { t_s, source })
 }
 
 /// Builds and runs a scenario with its own controller.
@@ -253,7 +379,8 @@ impl Runner {
 ///
 /// A [`RunError`] (with an empty trace when the bench or controller could not be built).
 pub fn run(scenario: &Scenario) -> Result<RunOutput, RunError> {
-    Runner::new(scenario)
+    RunPlan::new(scenario)
+        .and_then(|plan| Runner::new(&plan))
         .map_err(|error| RunError {
             trace: Trace::default(),
             error,

@@ -1,7 +1,9 @@
 //! The recorded outputs of a run (the paper's Table II): a columnar, preallocated trace.
 //!
-//! One `Vec<f64>` per [`Channel`], all the same length. Columns are reserved up front from the run's
-//! duration and record interval, so recording during a run never allocates.
+//! One `Vec<f64>` per [`Channel`], all the same length. The runner records into a chunk of fixed
+//! room and hands full chunks to a [`TraceSink`]; a `Trace` is itself a sink that keeps every row
+//! in memory (growing by whole chunks, with `try_reserve`, so that running out of memory is an
+//! error of the run and not an abort).
 
 use std::io::Write;
 
@@ -196,6 +198,12 @@ impl Trace {
         &self.columns[channel as usize]
     }
 
+    /// Every column, in [`Channel::ALL`] order (no allocation).
+    #[must_use]
+    pub fn columns(&self) -> [&[f64]; CHANNEL_COUNT] {
+        std::array::from_fn(|i| self.columns[i].as_slice())
+    }
+
     /// Appends one sample of every channel (no allocation while capacity lasts).
     pub fn push(
         &mut self,
@@ -272,6 +280,61 @@ impl Trace {
             w.write_all(b"\n")?;
         }
         w.flush()
+    }
+}
+
+impl crate::sink::TraceSink for Trace {
+    /// Appends the rows (the columns must be [`CHANNEL_COUNT`] of equal length).
+    fn write_rows(&mut self, columns: &[&[f64]]) -> std::io::Result<()> {
+        let rows = columns.first().map_or(0, |c| c.len());
+        if columns.len() != CHANNEL_COUNT || columns.iter().any(|c| c.len() != rows) {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                format!(
+                    "a trace takes {CHANNEL_COUNT} columns of equal length, not {}",
+                    columns.len()
+                ),
+            ));
+        }
+        for (col, new) in self.columns.iter_mut().zip(columns) {
+            col.try_reserve(new.len()).map_err(|e| {
+                std::io::Error::new(
+                    std::io::ErrorKind::OutOfMemory,
+                    format!("keeping the trace in memory: {e}"),
+                )
+            })?;
+            col.extend_from_slice(new);
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+
+    fn finish(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// Hands every row to two sinks (e.g. a file and the in-memory trace).
+#[derive(Debug)]
+pub struct Tee<A, B>(pub A, pub B);
+
+impl<A: crate::sink::TraceSink, B: crate::sink::TraceSink> crate::sink::TraceSink for Tee<A, B> {
+    fn write_rows(&mut self, columns: &[&[f64]]) -> std::io::Result<()> {
+        self.0.write_rows(columns)?;
+        self.1.write_rows(columns)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.0.flush()?;
+        self.1.flush()
+    }
+
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.0.finish()?;
+        self.1.finish()
     }
 }
 

@@ -1,25 +1,36 @@
 //! `bang-bang`: MATLAB's `sldemo_absbrake` controller.
 
-use absbench_core::{BrakeCommand, Controller, Measurement, Signals, fault, units::BAR_TO_PA};
+use absbench_core::{BrakeCommand, Controller, Measurement, Signals, units::BAR_TO_PA};
 
-use super::{SlipRateCap, modulating};
+use super::modulating;
 use crate::error::{ControlError, check_non_negative, check_positive, check_range};
-use crate::estimate::{Observer, ObserverParams};
-use crate::input::InputGuard;
+use crate::estimate::ObserverParams;
+use crate::front_end::{CapSettings, FrontEnd};
 use crate::model::BenchModel;
 
 /// Parameters of [`BangBang`].
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BangBangParams {
     /// The controller's model of the bench.
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub model: BenchModel,
     /// Nominal sample time, s (fallback for an invalid `dt_s`). Default 0.01 s.
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub sample_time_s: f64,
     /// The speed estimator (the paper's chain). Default [`ObserverParams::default`].
     pub estimator: ObserverParams,
     /// Slip target. Default 0.2 (as in `sldemo_absbrake`).
     pub slip_ref: f64,
     /// Magnitude of the pressure rate, Pa/s. Default 1000 bar/s = 1e8 Pa/s.
+    #[cfg_attr(
+        feature = "serde",
+        serde(rename = "rate_bar_per_s", with = "crate::serde_units::bar")
+    )]
     pub rate_pa_per_s: f64,
     /// Below this estimated belt speed the driver's demand passes straight through, m/s.
     /// Default 3 m/s.
@@ -60,6 +71,16 @@ impl Default for BangBangParams {
 }
 
 impl BangBangParams {
+    /// The slip-rate cap's settings.
+    pub(crate) fn cap_settings(&self) -> CapSettings {
+        CapSettings {
+            limit_per_s: self.slip_rate_limit_per_s,
+            mu_decay_per_s: self.cap_mu_decay_per_s,
+            release_slip: self.cap_release_slip,
+            engage_slip: self.cap_engage_slip,
+        }
+    }
+
     /// Checks every field.
     ///
     /// # Errors
@@ -80,13 +101,7 @@ impl BangBangParams {
         check_range(C, "slip_ref", self.slip_ref, 0.0, 1.0, "must be in [0, 1]")?;
         check_positive(C, "rate_pa_per_s", self.rate_pa_per_s)?;
         check_non_negative(C, "cutout_speed_mps", self.cutout_speed_mps)?;
-        crate::baseline::validate_cap(
-            C,
-            self.slip_rate_limit_per_s,
-            self.cap_mu_decay_per_s,
-            self.cap_release_slip,
-            self.cap_engage_slip,
-        )?;
+        self.cap_settings().validate(C)?;
         Ok(())
     }
 }
@@ -113,11 +128,9 @@ impl BangBangParams {
 #[derive(Debug, Clone)]
 pub struct BangBang {
     params: BangBangParams,
-    guard: InputGuard,
-    observer: Observer,
+    front: FrontEnd,
     command_pa: f64,
     prev_error: Option<f64>,
-    cap: SlipRateCap,
 }
 
 impl BangBang {
@@ -130,11 +143,14 @@ impl BangBang {
         params.validate()?;
         Ok(Self {
             params: *params,
-            guard: InputGuard::new(&params.model, params.sample_time_s),
-            observer: Observer::new(&params.model, &params.estimator),
+            front: FrontEnd::new(
+                &params.model,
+                params.sample_time_s,
+                &params.estimator,
+                params.cap_settings(),
+            ),
             command_pa: 0.0,
             prev_error: None,
-            cap: SlipRateCap::default(),
         })
     }
 }
@@ -145,39 +161,20 @@ impl Controller for BangBang {
     }
 
     fn reset(&mut self) {
-        self.guard.reset();
-        self.observer.reset();
+        self.front.reset();
         self.command_pa = 0.0;
         self.prev_error = None;
-        self.cap.reset();
     }
 
     fn step(&mut self, meas: &Measurement, dt_s: f64, signals: &mut Signals) -> BrakeCommand {
-        let input = self.guard.check(meas, dt_s);
-        let mut fault_flags = input.fault;
-        let obs = self
-            .observer
-            .update(input.omega_rad_s, input.pressure_pa, input.dt_s);
-        if obs.reset {
-            fault_flags |= fault::ESTIMATE_RESET;
-        }
+        let front = self.front.step(meas, dt_s);
+        let (input, obs, cap) = (front.input, front.obs, front.cap_pa);
+        let fault_flags = front.fault;
         let ceiling = input.ceiling_pa;
         let error = self.params.slip_ref - obs.slip;
         let derror = self.prev_error.map_or(0.0, |p| error - p);
         self.prev_error = Some(error);
-        let valid = input.omega_rad_s.is_some() && obs.initialised;
-        let p = &self.params;
-        let cap = self.cap.update(
-            &p.model,
-            obs.mu,
-            obs.slip,
-            obs.belt_speed_mps,
-            p.slip_rate_limit_per_s,
-            p.cap_mu_decay_per_s,
-            p.cap_release_slip,
-            p.cap_engage_slip,
-            input.dt_s,
-        );
+        let valid = front.valid();
         if !valid {
             self.command_pa = self.command_pa.min(ceiling);
         } else if obs.belt_speed_mps < self.params.cutout_speed_mps {
@@ -192,7 +189,7 @@ impl Controller for BangBang {
             };
             self.command_pa = (self.command_pa + rate * input.dt_s).clamp(0.0, ceiling.min(cap));
         }
-        self.observer.note_command(self.command_pa);
+        self.front.note_command(self.command_pa);
         *signals = Signals {
             mu_est: obs.mu,
             belt_speed_est_mps: obs.belt_speed_mps,

@@ -11,11 +11,18 @@ use crate::model::BenchModel;
 /// Parameters of [`Bosch`]. Thresholds are on the wheel's circumferential acceleration ω̇·re,
 /// computed from the measured ω. Defaults are a design choice for this bench (documented here and
 /// in the README), not Bosch's production numbers.
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BoschParams {
     /// The controller's model of the bench.
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub model: BenchModel,
     /// Nominal sample time, s (fallback for an invalid `dt_s`). Default 0.01 s.
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub sample_time_s: f64,
     /// The speed estimator used for the slip threshold (the paper's chain).
     pub estimator: ObserverParams,
@@ -30,10 +37,22 @@ pub struct BoschParams {
     /// Slip threshold λ1 that starts a dump once −a has been passed. Default 0.15.
     pub slip_threshold: f64,
     /// Pressure build rate (phase +A), Pa/s. Default 1500 bar/s.
+    #[cfg_attr(
+        feature = "serde",
+        serde(rename = "build_rate_bar_per_s", with = "crate::serde_units::bar")
+    )]
     pub build_rate_pa_per_s: f64,
     /// Pressure dump rate, Pa/s. Default 1500 bar/s.
+    #[cfg_attr(
+        feature = "serde",
+        serde(rename = "dump_rate_bar_per_s", with = "crate::serde_units::bar")
+    )]
     pub dump_rate_pa_per_s: f64,
     /// Stepped re-application: size of one pressure step, Pa. Default 5 bar.
+    #[cfg_attr(
+        feature = "serde",
+        serde(rename = "step_bar", with = "crate::serde_units::bar")
+    )]
     pub step_pa: f64,
     /// Stepped re-application: samples between steps (≥ 1; the pressure holds in between).
     /// Default 2 (5 bar every 20 ms).

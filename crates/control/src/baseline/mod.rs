@@ -15,7 +15,7 @@ mod pi;
 pub use bang_bang::{BangBang, BangBangParams};
 pub use bosch::{Bosch, BoschParams, BoschPhase};
 pub use oracle::{Oracle, OracleParams, TRUTH_MISSING};
-pub use pass_through::PassThrough;
+pub use pass_through::{PassThrough, PassThroughParams};
 pub use pi::{Pi, PiParams};
 
 /// `1.0` when the command is below the ceiling (the controller lowers the driver's demand).
@@ -27,8 +27,7 @@ pub(crate) fn modulating(command_pa: f64, ceiling_pa: f64) -> f64 {
     }
 }
 
-/// Checks the four settings of [`SlipRateCap`] as every controller that uses it names them
-/// (`slip_rate_limit_per_s`, `cap_mu_decay_per_s`, `cap_release_slip`, `cap_engage_slip`).
+/// Checks the four settings of the slip-rate cap as every controller that uses it names them.
 pub(crate) fn validate_cap(
     controller: &'static str,
     limit_per_s: f64,
@@ -36,12 +35,13 @@ pub(crate) fn validate_cap(
     release_slip: f64,
     engage_slip: f64,
 ) -> Result<(), crate::error::ControlError> {
-    use crate::error::{check_non_negative, check_range};
-    check_non_negative(controller, "slip_rate_limit_per_s", limit_per_s)?;
-    check_non_negative(controller, "cap_mu_decay_per_s", mu_decay_per_s)?;
-    let unit = "must be in [0, 1]";
-    check_range(controller, "cap_release_slip", release_slip, 0.0, 1.0, unit)?;
-    check_range(controller, "cap_engage_slip", engage_slip, 0.0, 1.0, unit)
+    crate::front_end::CapSettings {
+        limit_per_s,
+        mu_decay_per_s,
+        release_slip,
+        engage_slip,
+    }
+    .validate(controller)
 }
 
 /// The slip-rate cap the baselines share with the paper's controller (a guard, not a control law;

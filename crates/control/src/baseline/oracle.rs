@@ -17,11 +17,18 @@ pub const TRUTH_MISSING: u32 = 1 << 16;
 const MONOTONE_PEAK_SLIP: f64 = 0.95;
 
 /// Parameters of [`Oracle`].
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OracleParams {
     /// The controller's model of the bench (the feedforward uses it).
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub model: BenchModel,
     /// Nominal sample time, s (fallback for an invalid `dt_s`). Default 0.01 s.
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub sample_time_s: f64,
     /// Slip target = `peak_slip_fraction`·s*, clamped to `[min_slip_ref, max_slip_ref]`.
     /// Default 1.0 (track s* itself).
@@ -33,9 +40,17 @@ pub struct OracleParams {
     pub max_slip_ref: f64,
     /// Proportional gain at µ* = 1, Pa per unit slip error; the gain used is µ*·`kp_pa` (see
     /// [`Oracle`]). Default 180 bar = 1.8e7 Pa (three times the balance pressure at µ* = 1).
+    #[cfg_attr(
+        feature = "serde",
+        serde(rename = "kp_bar", with = "crate::serde_units::bar")
+    )]
     pub kp_pa: f64,
     /// Integral gain at µ* = 1, Pa/s per unit slip error; scaled by µ* like `kp_pa`.
     /// Default 1800 bar/s = 1.8e8 Pa/s.
+    #[cfg_attr(
+        feature = "serde",
+        serde(rename = "ki_bar_per_s", with = "crate::serde_units::bar")
+    )]
     pub ki_pa_per_s: f64,
     /// Add the feedforward P* = µ*·Fz·re/KB (the pressure that balances the peak friction torque).
     /// Default `true`.

@@ -1,27 +1,42 @@
 //! `pi`: PI slip control to a fixed reference, with anti-windup.
 
-use absbench_core::{BrakeCommand, Controller, Measurement, Signals, fault, units::BAR_TO_PA};
+use absbench_core::{BrakeCommand, Controller, Measurement, Signals, units::BAR_TO_PA};
 
-use super::{SlipRateCap, modulating};
+use super::modulating;
 use crate::error::{ControlError, check_non_negative, check_range};
-use crate::estimate::{Observer, ObserverParams};
-use crate::input::InputGuard;
+use crate::estimate::ObserverParams;
+use crate::front_end::{CapSettings, FrontEnd};
 use crate::model::BenchModel;
 
 /// Parameters of [`Pi`].
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PiParams {
     /// The controller's model of the bench.
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub model: BenchModel,
     /// Nominal sample time, s (fallback for an invalid `dt_s`). Default 0.01 s.
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub sample_time_s: f64,
     /// The speed estimator (the paper's chain). Default [`ObserverParams::default`].
     pub estimator: ObserverParams,
     /// Fixed slip reference. Default 0.12.
     pub slip_ref: f64,
     /// Proportional gain, Pa per unit slip error. Default 100 bar = 1e7 Pa.
+    #[cfg_attr(
+        feature = "serde",
+        serde(rename = "kp_bar", with = "crate::serde_units::bar")
+    )]
     pub kp_pa: f64,
     /// Integral gain, Pa/s per unit slip error. Default 1000 bar/s = 1e8 Pa/s.
+    #[cfg_attr(
+        feature = "serde",
+        serde(rename = "ki_bar_per_s", with = "crate::serde_units::bar")
+    )]
     pub ki_pa_per_s: f64,
     /// Below this estimated belt speed the driver's demand passes straight through, m/s.
     /// Default 3 m/s.
@@ -74,6 +89,16 @@ impl Default for PiParams {
 }
 
 impl PiParams {
+    /// The slip-rate cap's settings.
+    pub(crate) fn cap_settings(&self) -> CapSettings {
+        CapSettings {
+            limit_per_s: self.slip_rate_limit_per_s,
+            mu_decay_per_s: self.cap_mu_decay_per_s,
+            release_slip: self.cap_release_slip,
+            engage_slip: self.cap_engage_slip,
+        }
+    }
+
     /// Checks every field.
     ///
     /// # Errors
@@ -103,13 +128,7 @@ impl PiParams {
             1.0,
             "must be in [0, 1]",
         )?;
-        crate::baseline::validate_cap(
-            C,
-            self.slip_rate_limit_per_s,
-            self.cap_mu_decay_per_s,
-            self.cap_release_slip,
-            self.cap_engage_slip,
-        )?;
+        self.cap_settings().validate(C)?;
         check_non_negative(C, "gain_speed_ref_mps", self.gain_speed_ref_mps)?;
         Ok(())
     }
@@ -141,12 +160,10 @@ impl PiParams {
 #[derive(Debug, Clone)]
 pub struct Pi {
     params: PiParams,
-    guard: InputGuard,
-    observer: Observer,
+    front: FrontEnd,
     integral_pa: Option<f64>,
     command_pa: Option<f64>,
     prev_error: Option<f64>,
-    cap: SlipRateCap,
 }
 
 impl Pi {
@@ -159,12 +176,15 @@ impl Pi {
         params.validate()?;
         Ok(Self {
             params: *params,
-            guard: InputGuard::new(&params.model, params.sample_time_s),
-            observer: Observer::new(&params.model, &params.estimator),
+            front: FrontEnd::new(
+                &params.model,
+                params.sample_time_s,
+                &params.estimator,
+                params.cap_settings(),
+            ),
             integral_pa: None,
             command_pa: None,
             prev_error: None,
-            cap: SlipRateCap::default(),
         })
     }
 }
@@ -175,40 +195,22 @@ impl Controller for Pi {
     }
 
     fn reset(&mut self) {
-        self.guard.reset();
-        self.observer.reset();
+        self.front.reset();
         self.integral_pa = None;
         self.command_pa = None;
         self.prev_error = None;
-        self.cap.reset();
     }
 
     fn step(&mut self, meas: &Measurement, dt_s: f64, signals: &mut Signals) -> BrakeCommand {
-        let input = self.guard.check(meas, dt_s);
-        let mut fault_flags = input.fault;
-        let obs = self
-            .observer
-            .update(input.omega_rad_s, input.pressure_pa, input.dt_s);
-        if obs.reset {
-            fault_flags |= fault::ESTIMATE_RESET;
-        }
+        let front = self.front.step(meas, dt_s);
+        let (input, obs, cap) = (front.input, front.obs, front.cap_pa);
+        let fault_flags = front.fault;
         let ceiling = input.ceiling_pa;
         let error = self.params.slip_ref - obs.slip;
         let derror = self.prev_error.map_or(0.0, |p| error - p);
         self.prev_error = Some(error);
-        let valid = input.omega_rad_s.is_some() && obs.initialised;
+        let valid = front.valid();
         let p = &self.params;
-        let cap = self.cap.update(
-            &p.model,
-            obs.mu,
-            obs.slip,
-            obs.belt_speed_mps,
-            p.slip_rate_limit_per_s,
-            p.cap_mu_decay_per_s,
-            p.cap_release_slip,
-            p.cap_engage_slip,
-            input.dt_s,
-        );
         let command = if !valid {
             self.command_pa.map_or(ceiling, |c| c.min(ceiling))
         } else if obs.belt_speed_mps < self.params.cutout_speed_mps {
@@ -240,7 +242,7 @@ impl Controller for Pi {
         if valid {
             self.command_pa = Some(command);
         }
-        self.observer.note_command(command);
+        self.front.note_command(command);
         *signals = Signals {
             mu_est: obs.mu,
             belt_speed_est_mps: obs.belt_speed_mps,

@@ -8,6 +8,11 @@ use crate::model::BenchModel;
 
 /// Settings of the [`Observer`]. The defaults are the paper's (eq. 4–6) plus the documented
 /// guards, each of which can be switched off.
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ObserverParams {
     /// Covariance update of the RLS. Default [`RlsVariant::Paper`].

@@ -1,6 +1,11 @@
 //! Scalar recursive least squares with forgetting (paper eq. 4–5).
 
 /// Which covariance update the RLS uses.
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "lowercase")
+)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum RlsVariant {
     /// Eq. 5 as printed: `P(t) = P(t−1)/λ·(1 − K·Φ) + c·(Y − Φ·θ(t))²`. The last term (c = 1000 in

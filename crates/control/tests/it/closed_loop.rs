@@ -2,6 +2,7 @@
 //! gross tuning problems early. The real verification runs through absbench-sim with the real
 //! plant and sensors; these numbers are not the project's results.
 
+use absbench_control::estimate::ObserverParams;
 use absbench_control::{
     ControllerConfig, ControllerKind, PaperFuzzy, PaperFuzzyParams, RlsVariant, RoadInput, build,
 };
@@ -57,7 +58,10 @@ fn paper_fuzzy_meets_the_project_bands() {
 #[test]
 fn paper_fuzzy_variants_meet_the_bands_too() {
     let standard = PaperFuzzyParams {
-        rls: RlsVariant::Standard,
+        estimator: ObserverParams {
+            rls: RlsVariant::Standard,
+            ..ObserverParams::default()
+        },
         ..PaperFuzzyParams::default()
     };
     check_bands("standard rls", &mut PaperFuzzy::new(&standard).unwrap());
@@ -222,13 +226,19 @@ fn regress_notched_sensor_estimator_guards() {
     };
     // The regression was on a 48-notch disc; the controller is told so.
     let guarded = run(&PaperFuzzyParams {
-        wheel_notches: 48,
+        estimator: ObserverParams {
+            wheel_notches: 48,
+            ..ObserverParams::default()
+        },
         ..PaperFuzzyParams::default()
     });
     let bare = run(&PaperFuzzyParams {
-        pressure_average: false,
-        skip_stale_readings: false,
-        wheel_notches: 0,
+        estimator: ObserverParams {
+            pressure_average: false,
+            skip_stale_readings: false,
+            wheel_notches: 0,
+            ..ObserverParams::default()
+        },
         slip_rate_limit_per_s: 0.0,
         ..PaperFuzzyParams::default()
     });

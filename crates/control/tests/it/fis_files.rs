@@ -145,7 +145,10 @@ fn wrong_shape_is_rejected() {
 #[test]
 fn bad_parameters_name_the_field() {
     let params = PaperFuzzyParams {
-        forgetting: 1.5,
+        estimator: absbench_control::estimate::ObserverParams {
+            forgetting: 1.5,
+            ..Default::default()
+        },
         ..PaperFuzzyParams::default()
     };
     let err = PaperFuzzy::new(&params).err().unwrap();

@@ -1,450 +1,387 @@
-//! The `[controller]` section: `kind` plus that kind's parameters, flattened into the same table.
+//! The `[controller]` section: `kind` plus that kind's parameters.
+//!
+//! The parameters are the control crate's own structs (`PaperFuzzyParams`, `PiParams`, …),
+//! deserialized with serde; their `validate()` is the only range table. This module only maps
+//! what goes wrong back to the key's line and column, moves the keys of schema version 1, and
+//! fills in what the bench knows (the model, the control period, the disc's notch count).
 
 use std::collections::BTreeMap;
+use std::ops::Range;
 use std::path::Path;
 
+use absbench_control::serde_units::RENAMED_FIELDS;
 use absbench_control::{
-    BenchModel, ControllerConfig, ControllerKind, PaperFuzzyParams, RlsVariant, RoadInput,
+    BenchModel, ControlError, ControllerConfig, ControllerKind, ControllerPlan,
+    baseline::{BangBangParams, BoschParams, OracleParams, PassThroughParams, PiParams},
+    estimate::ObserverParams,
 };
-use absbench_core::units::BAR_TO_PA;
-use absbench_plant::BenchParams;
+use serde::de::DeserializeOwned;
 
 use super::error::Problems;
 use super::raw::Sp;
 use super::sp;
 
-type Table = BTreeMap<Sp<String>, Sp<toml::Value>>;
+pub(crate) type Table = BTreeMap<Sp<String>, Sp<toml::Value>>;
 
-/// The controller's model of the bench: the bench it runs on.
-pub(crate) fn bench_model(bench: &BenchParams) -> BenchModel {
-    BenchModel {
-        normal_load_n: bench.normal_load_n,
-        rolling_radius_m: bench.rolling_radius_m,
-        wheel_inertia_kg_m2: bench.wheel_inertia_kg_m2,
-        brake_gain_nm_per_pa: bench.brake_gain_nm_per_pa,
-        drum_radius_m: bench.drum_radius_m,
-        belt_inertia_kg_m2: bench.belt_inertia_kg_m2,
-        max_pressure_pa: bench.max_pressure_pa,
-    }
+/// The estimator keys that schema version 1 wrote flat in a paper-fuzzy `[controller]` table and
+/// version 2 nests under `[controller.estimator]`.
+pub(crate) const ESTIMATOR_KEYS: [&str; 13] = [
+    "rls",
+    "forgetting",
+    "initial_covariance",
+    "covariance_boost",
+    "freeze_slip",
+    "freeze_wheel_speed_mps",
+    "mu_max",
+    "pressure_average",
+    "skip_stale_readings",
+    "wheel_notches",
+    "pressure_zero_settle_samples",
+    "free_rolling_samples",
+    "wheel_speed_floor",
+];
+
+/// What the bench tells the controller section.
+pub(crate) struct BenchContext<'a> {
+    /// The bench the controller runs on.
+    pub model: BenchModel,
+    /// The runner's control period, s.
+    pub control_period_s: f64,
+    /// The scenario's `sensors.wheel_notches` (the controller's estimator knows the disc it reads,
+    /// unless `estimator.wheel_notches` says otherwise).
+    pub wheel_notches: u32,
+    /// The folder relative `.fis` paths start from.
+    pub base_dir: &'a Path,
+    /// The scenario's schema version (1 or 2).
+    pub schema_version: i64,
+    /// The scenario's text (to find nested keys).
+    pub text: &'a str,
 }
 
-/// The default configuration of `kind` on `bench`.
-pub(crate) fn default_config(
-    kind: ControllerKind,
-    bench: &BenchParams,
-    control_period_s: f64,
-    wheel_notches: u32,
-) -> ControllerConfig {
-    let model = bench_model(bench);
+/// The default configuration of `kind` on a bench.
+pub(crate) fn default_config(kind: ControllerKind, ctx: &BenchContext<'_>) -> ControllerConfig {
     let mut c = ControllerConfig::default_for(kind);
-    // The controllers' estimators know the disc they read (an ECU knows its tone wheel): the
-    // scenario's `sensors.wheel_notches`, unless `[controller]` sets `wheel_notches` itself.
-    match &mut c {
-        ControllerConfig::PaperFuzzy(p) => {
-            p.model = model;
-            p.sample_time_s = control_period_s;
-            p.wheel_notches = wheel_notches;
-        }
-        ControllerConfig::BangBang(p) => {
-            p.model = model;
-            p.sample_time_s = control_period_s;
-            p.estimator.wheel_notches = wheel_notches;
-        }
-        ControllerConfig::Pi(p) => {
-            p.model = model;
-            p.sample_time_s = control_period_s;
-            p.estimator.wheel_notches = wheel_notches;
-        }
-        ControllerConfig::Bosch(p) => {
-            p.model = model;
-            p.sample_time_s = control_period_s;
-            p.estimator.wheel_notches = wheel_notches;
-        }
-        ControllerConfig::Oracle(p) => {
-            p.model = model;
-            p.sample_time_s = control_period_s;
-        }
-        _ => {}
+    c.set_bench(ctx.model, ctx.control_period_s);
+    if let Some(e) = c.estimator_mut() {
+        e.wheel_notches = ctx.wheel_notches;
     }
     c
 }
 
-pub(crate) fn kind_of(c: &ControllerConfig) -> ControllerKind {
-    match c {
-        ControllerConfig::PaperFuzzy(_) => ControllerKind::PaperFuzzy,
-        ControllerConfig::BangBang(_) => ControllerKind::BangBang,
-        ControllerConfig::Pi(_) => ControllerKind::Pi,
-        ControllerConfig::Bosch(_) => ControllerKind::Bosch,
-        ControllerConfig::Oracle(_) => ControllerKind::Oracle,
-        _ => ControllerKind::None,
-    }
-}
-
-pub(crate) fn cutout_speed_mps(c: &ControllerConfig) -> f64 {
-    match c {
-        ControllerConfig::PaperFuzzy(p) => p.cutout_speed_mps,
-        ControllerConfig::BangBang(p) => p.cutout_speed_mps,
-        ControllerConfig::Pi(p) => p.cutout_speed_mps,
-        ControllerConfig::Bosch(p) => p.cutout_speed_mps,
-        ControllerConfig::Oracle(p) => p.cutout_speed_mps,
-        _ => 3.0,
-    }
-}
-
-/// Reads a number (TOML integer or float).
-fn number(p: &mut Problems<'_>, key: &str, v: &Sp<toml::Value>, min: f64, max: f64) -> Option<f64> {
-    let x = match v.get_ref() {
-        toml::Value::Float(f) => *f,
-        toml::Value::Integer(i) => *i as f64,
-        other => {
-            p.at(
-                sp(v),
-                format!(
-                    "`controller.{key}` must be a number, not {}",
-                    other.type_str()
-                ),
-            );
-            return None;
-        }
+/// Every key `[controller]` accepts for `kind` (dotted for nested tables), `kind` included, from
+/// the parameter structs themselves.
+#[must_use]
+pub fn controller_keys(kind: ControllerKind) -> Vec<String> {
+    let value = match ControllerConfig::default_for(kind) {
+        ControllerConfig::None(p) => toml::Value::try_from(p),
+        ControllerConfig::PaperFuzzy(p) => toml::Value::try_from(p),
+        ControllerConfig::BangBang(p) => toml::Value::try_from(p),
+        ControllerConfig::Pi(p) => toml::Value::try_from(p),
+        ControllerConfig::Bosch(p) => toml::Value::try_from(p),
+        ControllerConfig::Oracle(p) => toml::Value::try_from(p),
     };
-    if x.is_finite() && x >= min && x <= max {
-        Some(x)
-    } else {
-        p.at(
-            sp(v),
-            format!("`controller.{key}` = {x} is out of range: must be >= {min} and <= {max}"),
-        );
-        None
-    }
-}
-
-fn string<'v>(p: &mut Problems<'_>, key: &str, v: &'v Sp<toml::Value>) -> Option<&'v str> {
-    match v.get_ref() {
-        toml::Value::String(s) => Some(s),
-        other => {
-            p.at(
-                sp(v),
-                format!(
-                    "`controller.{key}` must be a string, not {}",
-                    other.type_str()
-                ),
-            );
-            None
+    let mut keys = vec!["kind".to_owned()];
+    if let Ok(toml::Value::Table(t)) = value {
+        for (k, v) in t {
+            match v {
+                toml::Value::Table(inner) => {
+                    keys.extend(inner.keys().map(|ik| format!("{k}.{ik}")));
+                }
+                _ => keys.push(k),
+            }
         }
     }
-}
-
-fn boolean(p: &mut Problems<'_>, key: &str, v: &Sp<toml::Value>) -> Option<bool> {
-    match v.get_ref() {
-        toml::Value::Boolean(b) => Some(*b),
-        other => {
-            p.at(
-                sp(v),
-                format!(
-                    "`controller.{key}` must be true or false, not {}",
-                    other.type_str()
-                ),
-            );
-            None
-        }
+    // Optional fields are not serialized when unset.
+    if kind == ControllerKind::PaperFuzzy {
+        keys.push("road_fis".to_owned());
+        keys.push("pressure_fis".to_owned());
     }
+    keys.sort();
+    keys
 }
 
-/// Sets `$field` from a number key when present.
-macro_rules! num {
-    ($p:expr, $key:expr, $v:expr, $field:expr, $min:expr, $max:expr) => {
-        if let Some(x) = number($p, $key, $v, $min, $max) {
-            $field = x;
-        }
-    };
-}
-
-/// Sets `$field` (SI) from a key given in `$scale` units (bar → Pa).
-macro_rules! num_scaled {
-    ($p:expr, $key:expr, $v:expr, $field:expr, $min:expr, $max:expr, $scale:expr) => {
-        if let Some(x) = number($p, $key, $v, $min, $max) {
-            $field = x * $scale;
-        }
-    };
-}
-
-/// The scenario keys of the slip-rate cap, shared by paper-fuzzy, bang-bang, pi and bosch.
-const CAP_KEYS: [&str; 4] = [
-    "slip_rate_limit_per_s",
-    "cap_mu_decay_per_s",
-    "cap_release_slip",
-    "cap_engage_slip",
-];
-
-/// Sets one of the [`CAP_KEYS`] on a controller's four cap fields (limit, decay, release, engage).
-fn cap_key(
-    p: &mut Problems<'_>,
-    key: &str,
-    v: &Sp<toml::Value>,
-    (limit, decay, release, engage): (&mut f64, &mut f64, &mut f64, &mut f64),
-) {
-    match key {
-        "slip_rate_limit_per_s" => num!(p, key, v, *limit, 0.0, 1e4),
-        "cap_mu_decay_per_s" => num!(p, key, v, *decay, 0.0, 1e4),
-        "cap_release_slip" => num!(p, key, v, *release, 0.0, 1.0),
-        _ => num!(p, key, v, *engage, 0.0, 1.0),
-    }
-}
-
-/// Builds the controller configuration (`None` when `[controller]` is absent: paper-fuzzy).
+/// Reads the section into a validated controller plan (its `.fis` files loaded once). `None`
+/// when something was wrong (reported into `p`).
 pub(crate) fn config(
     p: &mut Problems<'_>,
+    warnings: &mut Problems<'_>,
     raw: Option<&Sp<Table>>,
-    bench: &BenchParams,
-    control_period_s: f64,
-    wheel_notches: u32,
-    base_dir: &Path,
-) -> Option<ControllerConfig> {
+    ctx: &BenchContext<'_>,
+) -> Option<ControllerPlan> {
     let Some(table) = raw else {
-        return Some(default_config(
-            ControllerKind::PaperFuzzy,
-            bench,
-            control_period_s,
-            wheel_notches,
-        ));
+        // No `[controller]`: the paper's controller (documented in the README).
+        let c = default_config(ControllerKind::PaperFuzzy, ctx);
+        return plan(p, c, None, ctx);
     };
-    let kind_entry = table.get_ref().iter().find(|(k, _)| k.get_ref() == "kind");
-    let kind = match kind_entry {
-        None => {
-            p.at(sp(table), "[controller]: missing `kind`");
-            return None;
+    let kind = read_kind(p, table)?;
+    let mut rest = toml::Table::new();
+    let mut spans: BTreeMap<String, (Range<usize>, Range<usize>)> = BTreeMap::new();
+    for (k, v) in table.get_ref() {
+        if k.get_ref() != "kind" {
+            rest.insert(k.get_ref().clone(), v.get_ref().clone());
+            spans.insert(k.get_ref().clone(), (k.span(), v.span()));
         }
-        Some((_, v)) => {
-            let name = string(p, "kind", v)?;
-            match ControllerKind::from_name(name) {
-                Some(k) => k,
-                None => {
-                    let names: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
-                    p.at(
-                        sp(v),
+    }
+    // Schema version 1 wrote the paper controller's estimator keys flat.
+    if kind == ControllerKind::PaperFuzzy {
+        let mut ok = true;
+        for key in ESTIMATOR_KEYS {
+            let Some(v) = rest.remove(key) else { continue };
+            let key_span = spans.get(key).map(|s| s.0.clone());
+            if ctx.schema_version >= 2 {
+                p.at(
+                    key_span,
+                    format!(
+                        "`controller.{key}` moved to `[controller.estimator]` in schema_version 2: \
+                         write `{key} = …` under `[controller.estimator]`"
+                    ),
+                );
+                ok = false;
+                continue;
+            }
+            let est = rest
+                .entry("estimator")
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            match est {
+                toml::Value::Table(t) if !t.contains_key(key) => {
+                    t.insert(key.to_owned(), v);
+                    warnings.at(
+                        key_span,
                         format!(
-                            "unknown controller `{name}` (expected one of {})",
-                            names.join(", ")
+                            "`controller.{key}` is a schema_version 1 key: read as \
+                             `controller.estimator.{key}` (set schema_version = 2 and move it \
+                             under `[controller.estimator]`)"
                         ),
                     );
-                    return None;
+                }
+                _ => {
+                    p.at(
+                        key_span,
+                        format!(
+                            "`controller.{key}` is given twice: flat and under `[controller.estimator]`"
+                        ),
+                    );
+                    ok = false;
                 }
             }
         }
-    };
-    let mut c = default_config(kind, bench, control_period_s, wheel_notches);
-    for (k, v) in table.get_ref() {
-        let key = k.get_ref().as_str();
-        if key == "kind" {
-            continue;
-        }
-        let known = match &mut c {
-            ControllerConfig::PaperFuzzy(x) => paper_key(p, key, v, x, base_dir),
-            ControllerConfig::BangBang(x) => 'k: {
-                let b = BAR_TO_PA;
-                match key {
-                    "cutout_speed_mps" => num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0),
-                    "slip_ref" => num!(p, key, v, x.slip_ref, 0.0, 1.0),
-                    "rate_bar_per_s" => num_scaled!(p, key, v, x.rate_pa_per_s, 1e-3, 1e6, b),
-                    k if CAP_KEYS.contains(&k) => {
-                        let cap = (
-                            &mut x.slip_rate_limit_per_s,
-                            &mut x.cap_mu_decay_per_s,
-                            &mut x.cap_release_slip,
-                            &mut x.cap_engage_slip,
-                        );
-                        cap_key(p, key, v, cap);
-                    }
-                    _ => break 'k false,
-                }
-                true
-            }
-            ControllerConfig::Pi(x) => 'k: {
-                let b = BAR_TO_PA;
-                match key {
-                    "cutout_speed_mps" => num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0),
-                    "slip_ref" => num!(p, key, v, x.slip_ref, 0.0, 1.0),
-                    "kp_bar" => num_scaled!(p, key, v, x.kp_pa, 0.0, 1e6, b),
-                    "ki_bar_per_s" => num_scaled!(p, key, v, x.ki_pa_per_s, 0.0, 1e8, b),
-                    "reset_slip" => num!(p, key, v, x.reset_slip, 0.0, 1.0),
-                    k if CAP_KEYS.contains(&k) => {
-                        let cap = (
-                            &mut x.slip_rate_limit_per_s,
-                            &mut x.cap_mu_decay_per_s,
-                            &mut x.cap_release_slip,
-                            &mut x.cap_engage_slip,
-                        );
-                        cap_key(p, key, v, cap);
-                    }
-                    "gain_speed_ref_mps" => num!(p, key, v, x.gain_speed_ref_mps, 0.0, 100.0),
-                    _ => break 'k false,
-                }
-                true
-            }
-            ControllerConfig::Bosch(x) => 'k: {
-                let b = BAR_TO_PA;
-                match key {
-                    "cutout_speed_mps" => num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0),
-                    "decel_threshold_mps2" => num!(p, key, v, x.decel_threshold_mps2, 0.0, 1e4),
-                    "accel_threshold_mps2" => num!(p, key, v, x.accel_threshold_mps2, 0.0, 1e4),
-                    "high_accel_threshold_mps2" => {
-                        num!(p, key, v, x.high_accel_threshold_mps2, 0.0, 1e4)
-                    }
-                    "slip_threshold" => num!(p, key, v, x.slip_threshold, 0.0, 1.0),
-                    "build_rate_bar_per_s" => {
-                        num_scaled!(p, key, v, x.build_rate_pa_per_s, 1e-3, 1e6, b)
-                    }
-                    "dump_rate_bar_per_s" => {
-                        num_scaled!(p, key, v, x.dump_rate_pa_per_s, 1e-3, 1e6, b)
-                    }
-                    "step_bar" => num_scaled!(p, key, v, x.step_pa, 0.0, 1000.0, b),
-                    "step_interval_samples" => {
-                        if let Some(n) = number(p, key, v, 1.0, 1000.0) {
-                            x.step_interval_samples = n.round() as u32;
-                        }
-                    }
-                    "step_lock_fraction" => num!(p, key, v, x.step_lock_fraction, 1e-6, 1.0),
-                    "lock_memory_s" => num!(p, key, v, x.lock_memory_s, 1e-6, 1e4),
-                    "above_lock_slowdown" => {
-                        if let Some(n) = number(p, key, v, 1.0, 1000.0) {
-                            x.above_lock_slowdown = n.round() as u32;
-                        }
-                    }
-                    k if CAP_KEYS.contains(&k) => {
-                        let cap = (
-                            &mut x.slip_rate_limit_per_s,
-                            &mut x.cap_mu_decay_per_s,
-                            &mut x.cap_release_slip,
-                            &mut x.cap_engage_slip,
-                        );
-                        cap_key(p, key, v, cap);
-                    }
-                    _ => break 'k false,
-                }
-                true
-            }
-            ControllerConfig::Oracle(x) => 'k: {
-                match key {
-                    "cutout_speed_mps" => num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0),
-                    "peak_slip_fraction" => num!(p, key, v, x.peak_slip_fraction, 0.0, 2.0),
-                    "min_slip_ref" => num!(p, key, v, x.min_slip_ref, 0.0, 1.0),
-                    "max_slip_ref" => num!(p, key, v, x.max_slip_ref, 0.0, 1.0),
-                    "gain_speed_ref_mps" => num!(p, key, v, x.gain_speed_ref_mps, 0.0, 100.0),
-                    "monotone_slip_ref" => num!(p, key, v, x.monotone_slip_ref, 0.0, 1.0),
-                    _ => break 'k false,
-                }
-                true
-            }
-            _ => false,
-        };
-        if !known {
-            p.at(
-                sp(k),
-                format!(
-                    "unknown key `controller.{key}` for controller kind `{}`",
-                    kind.name()
-                ),
-            );
+        if !ok {
+            return None;
         }
     }
-    Some(c)
+    let mut config = deserialize_kind(p, kind, &rest, &spans, ctx)?;
+    let given_notches = rest
+        .get("estimator")
+        .and_then(toml::Value::as_table)
+        .is_some_and(|t| t.contains_key("wheel_notches"));
+    if !given_notches && let Some(e) = config.estimator_mut() {
+        e.wheel_notches = ctx.wheel_notches;
+    }
+    config.set_bench(ctx.model, ctx.control_period_s);
+    if let ControllerConfig::PaperFuzzy(x) = &mut config {
+        x.road_fis = x.road_fis.take().map(|f| ctx.base_dir.join(f));
+        x.pressure_fis = x.pressure_fis.take().map(|f| ctx.base_dir.join(f));
+    }
+    plan(p, config, Some((table, &spans)), ctx)
 }
 
-fn paper_key(
-    p: &mut Problems<'_>,
-    key: &str,
-    v: &Sp<toml::Value>,
-    x: &mut PaperFuzzyParams,
-    base_dir: &Path,
-) -> bool {
-    match key {
-        "cutout_speed_mps" => num!(p, key, v, x.cutout_speed_mps, 0.0, 100.0),
-        "forgetting" => num!(p, key, v, x.forgetting, 1e-6, 1.0),
-        "initial_covariance" => num!(p, key, v, x.initial_covariance, 0.0, 1e12),
-        "covariance_boost" => num!(p, key, v, x.covariance_boost, 0.0, 1e12),
-        "freeze_slip" => num!(p, key, v, x.freeze_slip, 0.0, 1.0),
-        "mu_max" => num!(p, key, v, x.mu_max, 1e-3, 10.0),
-        "slip_ref_gain" => num!(p, key, v, x.slip_ref_gain, 0.0, 1.0),
-        "engage_slip" => num!(p, key, v, x.engage_slip, 0.0, 1.0),
-        "engage_decel_mps2" => num!(p, key, v, x.engage_decel_mps2, 0.0, 1e4),
-        "slope_min_slip_delta" => num!(p, key, v, x.slope_min_slip_delta, 0.0, 1.0),
-        "freeze_wheel_speed_mps" => num!(p, key, v, x.freeze_wheel_speed_mps, 0.0, 100.0),
-        k if CAP_KEYS.contains(&k) => {
-            let cap = (
-                &mut x.slip_rate_limit_per_s,
-                &mut x.cap_mu_decay_per_s,
-                &mut x.cap_release_slip,
-                &mut x.cap_engage_slip,
+fn read_kind(p: &mut Problems<'_>, table: &Sp<Table>) -> Option<ControllerKind> {
+    let Some((_, v)) = table.get_ref().iter().find(|(k, _)| k.get_ref() == "kind") else {
+        p.at(sp(table), "[controller]: missing `kind`");
+        return None;
+    };
+    let Some(name) = v.get_ref().as_str() else {
+        p.at(
+            sp(v),
+            format!(
+                "`controller.kind` must be a string, not {}",
+                v.get_ref().type_str()
+            ),
+        );
+        return None;
+    };
+    match ControllerKind::from_name(name) {
+        Some(k) => Some(k),
+        None => {
+            let names: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+            p.at(
+                sp(v),
+                format!(
+                    "unknown controller `{name}` (expected one of {})",
+                    names.join(", ")
+                ),
             );
-            cap_key(p, key, v, cap);
+            None
         }
-        "wheel_notches" => {
-            if let Some(n) = number(p, key, v, 0.0, 10000.0) {
-                x.wheel_notches = n.round() as u32;
-            }
-        }
-        "pressure_zero_settle_samples" => {
-            if let Some(n) = number(p, key, v, 0.0, 1e6) {
-                x.pressure_zero_settle_samples = n.round() as u32;
-            }
-        }
-        "free_rolling_samples" => {
-            if let Some(n) = number(p, key, v, 0.0, 1e6) {
-                x.free_rolling_samples = n.round() as u32;
-            }
-        }
-        "wheel_speed_floor" | "skip_stale_readings" | "pressure_average" => {
-            if let Some(b) = boolean(p, key, v) {
-                match key {
-                    "wheel_speed_floor" => x.wheel_speed_floor = b,
-                    "skip_stale_readings" => x.skip_stale_readings = b,
-                    _ => x.pressure_average = b,
-                }
-            }
-        }
-        "rls" => {
-            if let Some(s) = string(p, key, v) {
-                match s {
-                    "paper" => x.rls = RlsVariant::Paper,
-                    "standard" => x.rls = RlsVariant::Standard,
-                    other => p.at(
-                        sp(v),
-                        format!(
-                            "unknown `controller.rls` = \"{other}\" (expected paper or standard)"
-                        ),
-                    ),
-                }
-            }
-        }
-        "road_input" => {
-            if let Some(s) = string(p, key, v) {
-                match RoadInput::from_name(s) {
-                    Some(r) => x.road_input = r,
-                    None => p.at(
-                        sp(v),
-                        format!(
-                            "unknown `controller.road_input` = \"{s}\" (expected slip or slope)"
-                        ),
-                    ),
-                }
-            }
-        }
-        "road_fis" | "pressure_fis" => {
-            if let Some(s) = string(p, key, v) {
-                let path = base_dir.join(s);
-                match absbench_fuzzy::Fis::from_path(&path) {
-                    Ok(_) => {
-                        if key == "road_fis" {
-                            x.road_fis = Some(path);
-                        } else {
-                            x.pressure_fis = Some(path);
-                        }
-                    }
-                    Err(e) => p.at(sp(v), format!("`controller.{key}`: {e}")),
-                }
-            }
-        }
-        _ => return false,
     }
-    true
+}
+
+type Spans = BTreeMap<String, (Range<usize>, Range<usize>)>;
+
+fn deserialize_kind(
+    p: &mut Problems<'_>,
+    kind: ControllerKind,
+    rest: &toml::Table,
+    spans: &Spans,
+    ctx: &BenchContext<'_>,
+) -> Option<ControllerConfig> {
+    Some(match kind {
+        ControllerKind::None => {
+            ControllerConfig::None(de::<PassThroughParams>(p, rest, spans, ctx)?)
+        }
+        ControllerKind::PaperFuzzy => ControllerConfig::PaperFuzzy(de(p, rest, spans, ctx)?),
+        ControllerKind::BangBang => {
+            ControllerConfig::BangBang(de::<BangBangParams>(p, rest, spans, ctx)?)
+        }
+        ControllerKind::Pi => ControllerConfig::Pi(de::<PiParams>(p, rest, spans, ctx)?),
+        ControllerKind::Bosch => ControllerConfig::Bosch(de::<BoschParams>(p, rest, spans, ctx)?),
+        ControllerKind::Oracle => {
+            ControllerConfig::Oracle(de::<OracleParams>(p, rest, spans, ctx)?)
+        }
+    })
+}
+
+fn message(e: &toml::de::Error) -> String {
+    e.message().trim().replace('\n', " ")
+}
+
+/// Deserializes `rest` into `T`; on failure finds the key (or the nested key) that fails on its
+/// own and reports the error there.
+fn de<T: DeserializeOwned>(
+    p: &mut Problems<'_>,
+    rest: &toml::Table,
+    spans: &Spans,
+    ctx: &BenchContext<'_>,
+) -> Option<T> {
+    let whole = toml::Value::Table(rest.clone()).try_into::<T>();
+    let err = match whole {
+        Ok(v) => return Some(v),
+        Err(e) => e,
+    };
+    let mut found = false;
+    for (k, v) in rest {
+        let single = toml::Table::from_iter([(k.clone(), v.clone())]);
+        let Err(e) = toml::Value::Table(single).try_into::<T>() else {
+            continue;
+        };
+        let (key_span, value_span) = spans.get(k).cloned().unwrap_or_default();
+        if let toml::Value::Table(inner) = v {
+            // A nested table: find the key inside it.
+            for (ik, iv) in inner {
+                let nested = toml::Table::from_iter([(
+                    k.clone(),
+                    toml::Value::Table(toml::Table::from_iter([(ik.clone(), iv.clone())])),
+                )]);
+                if let Err(ie) = toml::Value::Table(nested).try_into::<T>() {
+                    let span =
+                        find_key(ctx.text, value_span.clone(), ik).or(Some(key_span.clone()));
+                    p.at(span, format!("`controller.{k}.{ik}`: {}", message(&ie)));
+                    found = true;
+                }
+            }
+            if found {
+                continue;
+            }
+        }
+        let span = if message(&e).starts_with("unknown field") {
+            key_span
+        } else {
+            value_span
+        };
+        p.at(Some(span), format!("`controller.{k}`: {}", message(&e)));
+        found = true;
+    }
+    if !found {
+        p.at(None, format!("[controller]: {}", message(&err)));
+    }
+    None
+}
+
+/// The span of `key = …` inside `within` (a nested table's text), if it can be found.
+fn find_key(text: &str, within: Range<usize>, key: &str) -> Option<Range<usize>> {
+    let body = text.get(within.clone())?;
+    let mut offset = within.start;
+    for line in body.split_inclusive('\n') {
+        let trimmed = line.trim_start();
+        let lead = line.len() - trimmed.len();
+        if let Some(after) = trimmed.strip_prefix(key)
+            && after.trim_start().starts_with('=')
+        {
+            return Some(offset + lead..offset + lead + key.len());
+        }
+        offset += line.len();
+    }
+    None
+}
+
+/// Validates the configuration and loads its `.fis` files, mapping errors back to the keys.
+fn plan(
+    p: &mut Problems<'_>,
+    config: ControllerConfig,
+    table: Option<(&Sp<Table>, &Spans)>,
+    ctx: &BenchContext<'_>,
+) -> Option<ControllerPlan> {
+    let road_path = match &config {
+        ControllerConfig::PaperFuzzy(x) => x.road_fis.clone(),
+        _ => None,
+    };
+    match ControllerPlan::new(config) {
+        Ok(plan) => Some(plan),
+        Err(e) => {
+            let Some((table, spans)) = table else {
+                p.at(None, format!("controller: {e}"));
+                return None;
+            };
+            match &e {
+                ControlError::InvalidParam {
+                    field,
+                    value,
+                    reason,
+                    ..
+                } => {
+                    let (key, scale) = RENAMED_FIELDS
+                        .iter()
+                        .find(|(f, _, _)| f == field)
+                        .map_or((*field, 1.0), |(_, k, s)| (*k, *s));
+                    let (name, span) = if let Some((_, v)) = spans.get(key) {
+                        (format!("controller.{key}"), Some(v.clone()))
+                    } else if let Some((_, v)) = spans.get("estimator") {
+                        (
+                            format!("controller.estimator.{key}"),
+                            find_key(ctx.text, v.clone(), key).or(Some(v.clone())),
+                        )
+                    } else {
+                        (format!("controller.{key}"), sp(table))
+                    };
+                    p.at(
+                        span,
+                        format!(
+                            "`{name}` = {} is out of range: {reason}",
+                            crate::fmt_num(value * scale)
+                        ),
+                    );
+                }
+                ControlError::FisLoad { path, .. } | ControlError::FisShape { path, .. } => {
+                    let key = if road_path.as_deref() == Some(path.as_path()) {
+                        "road_fis"
+                    } else {
+                        "pressure_fis"
+                    };
+                    let span = spans.get(key).map(|s| s.1.clone()).or_else(|| sp(table));
+                    p.at(span, format!("`controller.{key}`: {e}"));
+                }
+                _ => p.at(sp(table), format!("controller: {e}")),
+            }
+            None
+        }
+    }
+}
+
+/// The estimator keys (for the README check).
+#[must_use]
+pub fn estimator_keys() -> Vec<String> {
+    match toml::Value::try_from(ObserverParams::default()) {
+        Ok(toml::Value::Table(t)) => t.keys().cloned().collect(),
+        _ => Vec::new(),
+    }
 }

@@ -89,7 +89,8 @@ pub(crate) struct RawSurface {
     pub csv: Option<Sp<String>>,
 }
 
-pub(crate) type Points = Option<Sp<Vec<Sp<[f64; 2]>>>>;
+/// `[[t, value], …]`: each point read as a list, so that a point of the wrong length is an error.
+pub(crate) type Points = Option<Sp<Vec<Sp<Vec<f64>>>>>;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -3,7 +3,8 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use absbench_sim::{Runner, Trace};
+use absbench_sim::runner::CHUNK_ROWS;
+use absbench_sim::{RunControl, RunPlan, Runner, Trace};
 
 use crate::util::parse;
 
@@ -68,10 +69,13 @@ fn closed_loop_run_does_not_allocate() {
              [[surface]]\nfrom_s = 0.0\nroad = \"dry-asphalt\"\n[[surface]]\nfrom_s = 0.5\nroad = \"snow\"\n"
         );
         let s = parse(&text).unwrap();
-        let mut runner = Runner::new(&s).unwrap();
+        let mut runner = Runner::new(&RunPlan::new(&s).unwrap()).unwrap();
         let mut trace = Trace::with_capacity(runner.trace_capacity());
+        let mut chunk = Trace::with_capacity(CHUNK_ROWS);
         let n = allocations_during(|| {
-            runner.run_into(&mut trace).unwrap();
+            runner
+                .run_streaming(&mut chunk, &mut trace, &mut RunControl::default())
+                .unwrap();
         });
         assert!(trace.len() > 1000, "{kind}: {}", trace.len());
         assert_eq!(n, 0, "{kind}: {n} allocations in the loop");

@@ -27,7 +27,11 @@ impl Controller for BreaksAtHalfSecond {
 #[test]
 fn non_finite_command_stops_the_run_and_keeps_the_trace() {
     let s = parse(&minimal("dry-asphalt", "none", 27.2, 5.0)).unwrap();
-    let runner = Runner::with_controller(&s, Box::new(BreaksAtHalfSecond)).unwrap();
+    let runner = Runner::with_controller(
+        &absbench_sim::RunPlan::new(&s).unwrap(),
+        Box::new(BreaksAtHalfSecond),
+    )
+    .unwrap();
     let err = runner.run().unwrap_err();
     match err.error {
         SimError::NonFinite { t_s, channel } => {

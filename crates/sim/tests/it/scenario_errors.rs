@@ -266,8 +266,9 @@ fn bad_fis_path_names_the_line() {
 }
 
 #[test]
-fn controller_cross_checks_name_the_controller_table() {
-    // Each value is in range alone; the controller crate rejects the pair.
+fn controller_cross_checks_name_the_key() {
+    // Each value is in range alone; the controller crate rejects the pair, and the message points
+    // at the key its check names.
     let text = MINIMAL.replace(
         "kind = \"paper-fuzzy\"",
         "kind = \"oracle\"\nmin_slip_ref = 0.5\nmax_slip_ref = 0.2",
@@ -275,8 +276,11 @@ fn controller_cross_checks_name_the_controller_table() {
     let e = err(&text);
     let p = problems(&e);
     assert_eq!(p.len(), 1, "{p:?}");
-    assert_eq!(p[0].0, 4, "{p:?}");
-    assert!(p[0].1.starts_with("controller: "), "{p:?}");
+    assert_eq!(p[0].0, 7, "{p:?}");
+    assert!(
+        p[0].1.starts_with("`controller.max_slip_ref` = 0.2"),
+        "{p:?}"
+    );
 }
 
 #[test]
