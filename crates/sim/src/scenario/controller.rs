@@ -297,17 +297,31 @@ fn de<T: DeserializeOwned>(
     None
 }
 
-/// The span of `key = …` inside `within` (a nested table's text), if it can be found.
+/// The span of `key = …` in the table whose value starts at `within` (an inline table, or a
+/// `[header]` table whose keys follow on the next lines up to the next header), if found.
 fn find_key(text: &str, within: Range<usize>, key: &str) -> Option<Range<usize>> {
-    let body = text.get(within.clone())?;
-    let mut offset = within.start;
-    for line in body.split_inclusive('\n') {
+    let start = text[..within.start.min(text.len())]
+        .rfind('\n')
+        .map_or(0, |i| i + 1);
+    let mut offset = start;
+    for (i, line) in text.get(start..)?.split_inclusive('\n').enumerate() {
         let trimmed = line.trim_start();
         let lead = line.len() - trimmed.len();
-        if let Some(after) = trimmed.strip_prefix(key)
-            && after.trim_start().starts_with('=')
-        {
-            return Some(offset + lead..offset + lead + key.len());
+        if i > 0 && trimmed.starts_with('[') {
+            break;
+        }
+        // Inline tables (`estimator = { forgetting = 0.9 }`) have the key mid-line.
+        let mut from = 0;
+        while let Some(pos) = trimmed[from..].find(key) {
+            let at = from + pos;
+            let before = trimmed[..at].chars().next_back();
+            let after = trimmed[at + key.len()..].trim_start();
+            if before.is_none_or(|c| c == '{' || c == ',' || c.is_whitespace())
+                && after.starts_with('=')
+            {
+                return Some(offset + lead + at..offset + lead + at + key.len());
+            }
+            from = at + key.len();
         }
         offset += line.len();
     }

@@ -6,5 +6,6 @@ mod partial;
 mod physics;
 mod requirements;
 mod scenario_errors;
+mod scenario_v2;
 mod shipped;
 mod util;
