@@ -318,10 +318,14 @@ impl Scenario {
         self.controller.config().kind()
     }
 
-    /// The controller's cut-out speed, m/s.
+    /// The controller's cut-out speed, m/s; for `none`, which never modulates, the production
+    /// 3 m/s, so that its metrics use the same ABS window as the baselines.
     #[must_use]
     pub fn cutout_speed_mps(&self) -> f64 {
-        self.controller.config().cutout_speed_mps()
+        match self.controller.config() {
+            ControllerConfig::None(_) => 3.0,
+            c => c.cutout_speed_mps(),
+        }
     }
 
     /// Labels of the surface segments, in order.
