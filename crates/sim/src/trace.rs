@@ -353,6 +353,86 @@ mod tests {
     }
 
     #[test]
+    fn push_writes_each_value_into_its_own_channel() {
+        // Every source field gets a distinct value; each channel must hold the one its name says.
+        let row = TrueRow {
+            t_s: 1.0,
+            belt_speed_mps: 2.0,
+            belt_distance_m: 3.0,
+            wheel_omega_rad_s: 4.0,
+            rolling_radius_m: 0.5,
+            slip: 6.0,
+            mu: 7.0,
+            peak_mu: 8.0,
+            peak_slip: 9.0,
+            caliper_pressure_pa: 10.0,
+            brake_torque_nm: 11.0,
+            tire_force_n: 12.0,
+            normal_load_n: 13.0,
+            pad_friction: 14.0,
+            segment: 15,
+        };
+        let meas = Measurement {
+            t_s: 99.0,
+            wheel_omega_rad_s: 16.0,
+            brake_pressure_pa: 17.0,
+            driver_demand_pa: 98.0,
+            belt_speed_mps: 18.0,
+            truth: None,
+        };
+        let signals = Signals {
+            mu_est: 19.0,
+            belt_speed_est_mps: 20.0,
+            slip_est: 21.0,
+            road_type: 22.0,
+            slip_ref: 23.0,
+            slip_error: 24.0,
+            slip_error_delta: 25.0,
+            pressure_block_pa: 26.0,
+            abs_active: 27.0,
+            fault: 28,
+        };
+        let mut t = Trace::with_capacity(1);
+        t.push(&row, &meas, 29.0, &BrakeCommand { pressure_pa: 30.0 }, &signals);
+        let expected: [(&str, f64); CHANNEL_COUNT] = [
+            ("t_s", 1.0),
+            ("belt_speed_mps", 2.0),
+            ("belt_speed_meas_mps", 18.0),
+            ("belt_speed_est_mps", 20.0),
+            ("wheel_speed_mps", 2.0),
+            ("wheel_omega_rad_s", 4.0),
+            ("wheel_omega_meas_rad_s", 16.0),
+            ("belt_distance_m", 3.0),
+            ("slip", 6.0),
+            ("slip_est", 21.0),
+            ("mu", 7.0),
+            ("mu_peak", 8.0),
+            ("slip_peak", 9.0),
+            ("mu_est", 19.0),
+            ("road_type", 22.0),
+            ("slip_ref", 23.0),
+            ("slip_error", 24.0),
+            ("slip_error_delta", 25.0),
+            ("pressure_demand_pa", 29.0),
+            ("pressure_cmd_pa", 30.0),
+            ("pressure_caliper_pa", 10.0),
+            ("pressure_meas_pa", 17.0),
+            ("pressure_block_pa", 26.0),
+            ("brake_torque_nm", 11.0),
+            ("tire_force_n", 12.0),
+            ("normal_load_n", 13.0),
+            ("pad_friction", 14.0),
+            ("abs_active", 27.0),
+            ("fault", 28.0),
+            ("segment", 15.0),
+        ];
+        for (name, value) in expected {
+            let c = Channel::from_name(name).unwrap_or_else(|| panic!("no channel {name}"));
+            assert_eq!(t.get(c), &[value], "channel {name}");
+        }
+    }
+
+    #[test]
     fn push_fills_every_column_and_csv_has_header() {
         let mut t = Trace::with_capacity(2);
         let row = TrueRow {
