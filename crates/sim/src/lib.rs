@@ -35,6 +35,7 @@
 pub mod metrics;
 pub mod runner;
 pub mod scenario;
+pub mod sink;
 pub mod trace;
 
 pub use runner::{RunError, RunOutput, Runner, SimError, StopReason, run};
