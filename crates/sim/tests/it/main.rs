@@ -7,4 +7,5 @@ mod physics;
 mod requirements;
 mod scenario_errors;
 mod shipped;
+mod sink;
 mod util;

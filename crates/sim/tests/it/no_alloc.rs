@@ -50,7 +50,7 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static ALLOC: Counting = Counting;
 
-fn allocations_during(f: impl FnOnce()) -> u64 {
+pub(crate) fn allocations_during(f: impl FnOnce()) -> u64 {
     COUNT.with(|c| c.set(0));
     COUNTING.with(|on| on.set(true));
     f();
