@@ -10,6 +10,11 @@ use clap::{Parser, Subcommand};
 
 mod fis_cmd;
 mod fonts;
+// Used by the streaming `run`/`compare`/`paper` (sim_cmd), being rewritten beside these.
+#[allow(dead_code)]
+mod output;
+#[allow(dead_code)]
+mod signals;
 mod sim_cmd;
 
 /// A virtual tire test bench for ABS control (Cabrera et al., IEEE TVT 2005).

@@ -1,5 +1,7 @@
 //! End-to-end tests of the `absbench` binary (one integration-test binary for the crate).
 
 mod fis;
+mod output;
+mod signals;
 mod sim;
 mod util;
