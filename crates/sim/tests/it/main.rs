@@ -8,4 +8,5 @@ mod requirements;
 mod scenario_errors;
 mod scenario_v2;
 mod shipped;
+mod sink;
 mod util;
