@@ -58,6 +58,7 @@ mod fuzzy_block;
 pub mod input;
 mod model;
 mod paper;
+pub mod road_class;
 pub mod shipped;
 
 use absbench_core::Controller;
