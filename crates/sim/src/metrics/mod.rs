@@ -1,4 +1,7 @@
-//! Measures of braking quality computed from a [`Trace`] (MODEL.md §6), written as `summary.json`.
+//! Measures of braking quality computed from a [`Trace`], written as `summary.json`.
+//!
+//! Each measure is one function in [`measures`] (named as its `summary.json` key) over a [`measures::Run`],
+//! the trace with its brake application, standstill and windows worked out once; [`summarize`] calls them.
 //!
 //! # Definitions
 //!
@@ -7,7 +10,7 @@
 //! - **ABS window**: the samples from brake application on whose belt speed is at or above the
 //!   controller's cut-out speed (default 3 m/s). Below it every controller hands the driver's demand back,
 //!   as production ABS does, so the window is the same for every controller.
-//! - **Adhesion utilisation** ε (MODEL.md §6, UN ECE R13-H Annex 6) = achieved velocity drop / ideal
+//! - **Adhesion utilisation** ε (UN ECE R13-H Annex 6) = achieved velocity drop / ideal
 //!   velocity drop over the window: `Σ (v_k − v_{k+1}) / Σ a*_k · (t_{k+1} − t_k)`, where the ideal
 //!   deceleration `a*_k = µ*_k · Fz_k · RT² / IB` (= µ*·g with the default bench, whose belt emulates a
 //!   quarter car) and µ* is the peak of the surface under the wheel at that moment. ε = 1 is the
@@ -21,9 +24,11 @@
 //!   on v̂, which differs from v by the estimate error. `wheel_lock_time_raw_s` counts them too.
 //! - **Estimate errors**: RMS of v̂ − v and µ̂ − µ(s) over the window samples where the estimate is finite.
 //! - **Road-type accuracy**: the share of window samples whose road-type output falls in the class of
-//!   the true surface. Output classes: nearest centre of the road block's output terms (ice 0.35,
-//!   snow 0.45, wet 0.55, dry 0.70: boundaries 0.40, 0.50, 0.625). True class from µ*: the crossing
-//!   points of the adhesion input terms (ice < 0.11 ≤ snow < 0.396 ≤ wet < 0.925 ≤ dry).
+//!   the true surface, both from the controller's road-type `.fis` ([`MetricsConfig::road_classes`],
+//!   see [`absbench_control::road_class`]). Output classes: nearest centre of the road block's output
+//!   terms (shipped: ice 0.35, snow 0.45, wet 0.62, dry 0.70, so boundaries 0.40, 0.535, 0.66). True
+//!   class from µ*: the crossings of the adhesion input terms (shipped: ice < 0.11 ≤ snow < 0.396 ≤ wet
+//!   < 0.925 ≤ dry).
 //! - **Pressure cycles**: local maxima of the commanded pressure, each followed by a fall of at least
 //!   the hysteresis (2 bar), per second of the window.
 //!
@@ -62,104 +67,87 @@
 //! `mu_utilization` (mean µ used / mean µ*) and `road_type_accuracy` on that segment; the statistics are
 //! null when the segment has no window samples.
 
-use serde::Serialize;
+use serde::{Serialize, Serializer};
 
 use crate::trace::{Channel, Trace};
 
-/// Road classes of the road-type block's output (MODEL.md Table III).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum RoadClass {
-    /// µ* < 0.11.
-    Ice,
-    /// 0.11 ≤ µ* < 0.396.
-    Snow,
-    /// 0.396 ≤ µ* < 0.925.
-    Wet,
-    /// µ* ≥ 0.925.
-    Dry,
-}
+pub use absbench_control::road_class::{RoadClass, RoadClasses};
 
-impl RoadClass {
-    /// The class a surface of peak friction `peak_mu` belongs to (crossings of the adhesion terms).
-    #[must_use]
-    pub fn of_peak_mu(peak_mu: f64) -> RoadClass {
-        if peak_mu < 0.11 {
-            RoadClass::Ice
-        } else if peak_mu < 0.396 {
-            RoadClass::Snow
-        } else if peak_mu < 0.925 {
-            RoadClass::Wet
-        } else {
-            RoadClass::Dry
-        }
-    }
+pub mod measures;
 
-    /// The class of a road-type block output (nearest output-term centre).
-    #[must_use]
-    pub fn of_road_type(road_type: f64) -> RoadClass {
-        if road_type < 0.40 {
-            RoadClass::Ice
-        } else if road_type < 0.50 {
-            RoadClass::Snow
-        } else if road_type < 0.625 {
-            RoadClass::Wet
-        } else {
-            RoadClass::Dry
-        }
-    }
-
-    /// Lowercase name.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            RoadClass::Ice => "ice",
-            RoadClass::Snow => "snow",
-            RoadClass::Wet => "wet",
-            RoadClass::Dry => "dry",
-        }
-    }
-}
+use measures::Run;
 
 /// What the metrics need to know beyond the trace.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MetricsConfig {
-    /// Standstill threshold, m/s (default 0.1).
+    /// Standstill threshold, m/s (default: the bench's, 0.1).
     pub stop_speed_mps: f64,
-    /// Controller cut-out speed: the lower end of the ABS window, m/s (default 3).
+    /// Controller cut-out speed: the lower end of the ABS window, m/s (default: the paper
+    /// controller's, 3).
     pub cutout_speed_mps: f64,
     /// Slip above which the wheel counts as locked (default 0.5).
     pub lock_slip: f64,
-    /// Speed above which a locked wheel counts, m/s (default 3).
+    /// Speed above which a locked wheel counts, m/s (default: the cut-out speed's default, 3).
     pub lock_min_speed_mps: f64,
     /// Time skipped after entering a segment for its statistics, s (default 0.3).
     pub settle_s: f64,
     /// Hysteresis for counting pressure cycles, Pa (default 2 bar).
     pub cycle_hysteresis_pa: f64,
-    /// Drum radius RT, m (for the ideal deceleration µ*·Fz·RT²/IB).
+    /// Drum radius RT, m (for the ideal deceleration µ*·Fz·RT²/IB; default: the bench's).
     pub drum_radius_m: f64,
-    /// Belt + drum inertia IB, kg·m².
+    /// Belt + drum inertia IB, kg·m² (default: the bench's).
     pub belt_inertia_kg_m2: f64,
     /// One entry per surface segment of the scenario, in order.
     pub segments: Vec<String>,
+    /// The road classes of the controller's road-type block (default: the shipped `.fis`).
+    pub road_classes: RoadClasses,
 }
+
+/// Upper end of the R13-H window, m/s (45 km/h).
+pub const R13H_HIGH_MPS: f64 = 12.5;
+/// Lower end of the R13-H window, m/s (15 km/h).
+pub const R13H_LOW_MPS: f64 = 4.17;
 
 impl Default for MetricsConfig {
     fn default() -> Self {
-        let drum_radius_m = 0.25;
+        let bench = absbench_plant::BenchParams::default();
+        let cutout_speed_mps = absbench_control::PaperFuzzyParams::default().cutout_speed_mps;
         Self {
-            stop_speed_mps: 0.1,
-            cutout_speed_mps: 3.0,
+            stop_speed_mps: bench.stop_speed_mps,
+            cutout_speed_mps,
             lock_slip: 0.5,
-            lock_min_speed_mps: 3.0,
+            lock_min_speed_mps: cutout_speed_mps,
             settle_s: 0.3,
-            cycle_hysteresis_pa: 2.0e5,
-            drum_radius_m,
-            belt_inertia_kg_m2: 3200.0 / absbench_core::units::G_MPS2
-                * drum_radius_m
-                * drum_radius_m,
+            cycle_hysteresis_pa: 2.0 * absbench_core::units::BAR_TO_PA,
+            drum_radius_m: bench.drum_radius_m,
+            belt_inertia_kg_m2: bench.belt_inertia_kg_m2,
             segments: vec!["surface".to_owned()],
+            road_classes: RoadClasses::shipped(),
         }
+    }
+}
+
+/// The road classes of `controller`'s road-type block: the paper controller's `.fis` (the user's
+/// `road_fis` or the shipped one for its `road_input`); the shipped classes for every other kind,
+/// which has no road-type output (the classes then only name the true surface classes).
+///
+/// # Errors
+///
+/// If the paper controller's road-type file cannot be read or lacks the terms ice, snow, wet, dry
+/// (the message names the file).
+pub fn road_classes_for(
+    controller: &absbench_control::ControllerConfig,
+) -> Result<RoadClasses, absbench_control::ControlError> {
+    match controller {
+        absbench_control::ControllerConfig::PaperFuzzy(p) => RoadClasses::for_params(p),
+        _ => Ok(RoadClasses::shipped()),
+    }
+}
+
+fn class_name<S: Serializer>(c: &Option<RoadClass>, s: S) -> Result<S::Ok, S::Error> {
+    match c {
+        Some(c) => s.serialize_str(c.name()),
+        None => s.serialize_none(),
     }
 }
 
@@ -171,6 +159,7 @@ pub struct SegmentSummary {
     /// Road preset name or label.
     pub road: String,
     /// Class of the surface from its µ*.
+    #[serde(serialize_with = "class_name")]
     pub road_class: Option<RoadClass>,
     /// Time the wheel entered the segment, s.
     pub from_s: Option<f64>,
@@ -262,28 +251,10 @@ pub fn percentile(values: &mut [f64], p: f64) -> Option<f64> {
     Some(values[lo] + (h - lo as f64) * (values[hi] - values[lo]))
 }
 
-fn rmse(a: &[f64], b: &[f64], idx: &[usize]) -> Option<f64> {
-    let mut sum = 0.0;
-    let mut n = 0usize;
-    for &k in idx {
-        let d = a[k] - b[k];
-        if d.is_finite() {
-            sum += d * d;
-            n += 1;
-        }
-    }
-    (n > 0).then(|| (sum / n as f64).sqrt())
-}
-
-fn mean(values: impl Iterator<Item = f64>) -> Option<f64> {
-    let (s, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
-    (n > 0).then(|| s / n as f64)
-}
-
 /// The stopping distance from brake application to standstill, m; `None` if standstill is not reached.
 #[must_use]
 pub fn stopping_distance_m(trace: &Trace, stop_speed_mps: f64) -> Option<f64> {
-    let (app, stop) = application_and_stop(trace, stop_speed_mps);
+    let (app, stop) = measures::application_and_stop(trace, stop_speed_mps);
     let d = trace.get(Channel::BeltDistance);
     Some(d[stop?] - d[app?])
 }
@@ -291,48 +262,12 @@ pub fn stopping_distance_m(trace: &Trace, stop_speed_mps: f64) -> Option<f64> {
 /// The stopping time from brake application to standstill, s; `None` if standstill is not reached.
 #[must_use]
 pub fn stopping_time_s(trace: &Trace, stop_speed_mps: f64) -> Option<f64> {
-    let (app, stop) = application_and_stop(trace, stop_speed_mps);
+    let (app, stop) = measures::application_and_stop(trace, stop_speed_mps);
     let t = trace.get(Channel::Time);
     Some(t[stop?] - t[app?])
 }
 
-fn application_and_stop(trace: &Trace, stop_speed_mps: f64) -> (Option<usize>, Option<usize>) {
-    let demand = trace.get(Channel::PressureDemand);
-    let v = trace.get(Channel::BeltSpeed);
-    let app = demand.iter().position(|&p| p > 0.0);
-    let stop = app.and_then(|a| (a..v.len()).find(|&k| v[k] < stop_speed_mps));
-    (app, stop)
-}
-
-/// Counts local maxima of `p` followed by a fall of at least `hysteresis`.
-fn count_cycles(p: impl Iterator<Item = f64>, hysteresis: f64) -> usize {
-    let mut rising = true;
-    let mut extreme = f64::NAN;
-    let mut count = 0;
-    for x in p.filter(|x| x.is_finite()) {
-        if extreme.is_nan() {
-            extreme = x;
-            continue;
-        }
-        if rising {
-            if x > extreme {
-                extreme = x;
-            } else if x < extreme - hysteresis {
-                count += 1;
-                rising = false;
-                extreme = x;
-            }
-        } else if x < extreme {
-            extreme = x;
-        } else if x > extreme + hysteresis {
-            rising = true;
-            extreme = x;
-        }
-    }
-    count
-}
-
-/// Computes every metric of one run.
+/// Computes every metric of one run: one call per `summary.json` key, each in [`measures`].
 #[must_use]
 pub fn summarize(
     trace: &Trace,
@@ -340,196 +275,33 @@ pub fn summarize(
     scenario: &str,
     controller: &str,
 ) -> Summary {
-    let t = trace.get(Channel::Time);
-    let v = trace.get(Channel::BeltSpeed);
-    let dist = trace.get(Channel::BeltDistance);
-    let slip = trace.get(Channel::Slip);
-    let mu = trace.get(Channel::Mu);
-    let mu_peak = trace.get(Channel::MuPeak);
-    let slip_peak = trace.get(Channel::SlipPeak);
-    let load = trace.get(Channel::NormalLoad);
-    let road = trace.get(Channel::RoadType);
-    let seg = trace.get(Channel::Segment);
-    let n = trace.len();
-    let interval = |k: usize| -> f64 {
-        if k + 1 < n {
-            t[k + 1] - t[k]
-        } else if k > 0 {
-            t[k] - t[k - 1]
-        } else {
-            0.0
-        }
-    };
-
-    let (app, stop) = application_and_stop(trace, config.stop_speed_mps);
-    let end = stop.unwrap_or(n);
-    let window: Vec<usize> = match app {
-        Some(a) => (a..end)
-            .filter(|&k| v[k] >= config.cutout_speed_mps)
-            .collect(),
-        None => Vec::new(),
-    };
-    let window_s: f64 = window.iter().map(|&k| interval(k)).fold(0.0, |a, b| a + b);
-
-    let ratio_k = config.drum_radius_m * config.drum_radius_m / config.belt_inertia_kg_m2;
-    let utilization = |pred: &dyn Fn(usize) -> bool| -> Option<f64> {
-        let (mut num, mut den) = (0.0, 0.0);
-        for &k in &window {
-            if k + 1 < n && pred(k) {
-                num += v[k] - v[k + 1];
-                den += mu_peak[k] * load[k] * ratio_k * (t[k + 1] - t[k]);
-            }
-        }
-        (den > 0.0 && num.is_finite()).then(|| num / den)
-    };
-    let adhesion_utilization = utilization(&|_| true);
-    let adhesion_utilization_r13h = utilization(&|k| v[k] <= 12.5 && v[k] >= 4.17);
-    let mean_deceleration_mps2 = match (window.first(), window.last()) {
-        (Some(&a), Some(&b)) if b > a && t[b] > t[a] => Some((v[a] - v[b]) / (t[b] - t[a])),
-        _ => None,
-    };
-
-    let abs_active = trace.get(Channel::AbsActive);
-    let v_est = trace.get(Channel::BeltSpeedEst);
-    let locked = |k: usize| slip[k] > config.lock_slip && v[k] > config.lock_min_speed_mps;
-    // The controller decides its cut-out on its own estimate v̂: a wheel it has handed back to the
-    // driver because v̂ fell below the cut-out speed is not an ABS lock.
-    let cut_out = |k: usize| abs_active[k] == 0.0 && v_est[k] < config.cutout_speed_mps;
-    let wheel_lock_time_raw_s: f64 = (0..n)
-        .filter(|&k| locked(k))
-        .map(interval)
-        .fold(0.0, |a, b| a + b);
-    let wheel_lock_time_s: f64 = (0..n)
-        .filter(|&k| locked(k) && !cut_out(k))
-        .map(interval)
-        .fold(0.0, |a, b| a + b);
-    let mut longest_lock_s: f64 = 0.0;
-    let mut episode_s = 0.0;
-    for k in 0..n {
-        if locked(k) && !cut_out(k) {
-            episode_s += interval(k);
-            longest_lock_s = longest_lock_s.max(episode_s);
-        } else {
-            episode_s = 0.0;
-        }
-    }
-
-    // Entry sample of each segment: the first sample on it.
-    let n_seg = seg
-        .iter()
-        .map(|&s| s as usize + 1)
-        .max()
-        .unwrap_or(0)
-        .max(config.segments.len());
-    let mut entries: Vec<Option<usize>> = vec![None; n_seg];
-    for (k, &s) in seg.iter().enumerate() {
-        let e = &mut entries[s as usize];
-        if e.is_none() {
-            *e = Some(k);
-        }
-    }
-    let entered = |i: usize| entries.get(i).copied().flatten();
-    let app_t = app.map(|a| t[a]);
-    let settled = |k: usize| -> bool {
-        let s = seg[k] as usize;
-        let start = entered(s).map(|e| t[e]).unwrap_or(0.0);
-        let start = start.max(app_t.unwrap_or(0.0));
-        t[k] >= start + config.settle_s
-    };
-    let settled_window: Vec<usize> = window.iter().copied().filter(|&k| settled(k)).collect();
-    let max_slip_above_cutout = settled_window
-        .iter()
-        .map(|&k| slip[k])
-        .filter(|s| s.is_finite())
-        .reduce(f64::max);
-
-    let road_ok = |k: usize| -> Option<bool> {
-        road[k]
-            .is_finite()
-            .then(|| RoadClass::of_road_type(road[k]) == RoadClass::of_peak_mu(mu_peak[k]))
-    };
-    let accuracy = |idx: &mut dyn Iterator<Item = usize>| -> Option<f64> {
-        let (ok, total) = idx
-            .filter_map(road_ok)
-            .fold((0usize, 0usize), |(o, t), b| (o + usize::from(b), t + 1));
-        (total > 0).then(|| ok as f64 / total as f64)
-    };
-
-    let segments = config
-        .segments
-        .iter()
-        .enumerate()
-        .map(|(i, name)| {
-            let entry = entered(i);
-            let idx: Vec<usize> = settled_window
-                .iter()
-                .copied()
-                .filter(|&k| seg[k] as usize == i)
-                .collect();
-            let mut s: Vec<f64> = idx.iter().map(|&k| slip[k]).collect();
-            let peak_mu = mean(idx.iter().map(|&k| mu_peak[k]));
-            let mu_used = mean(idx.iter().map(|&k| mu[k]));
-            SegmentSummary {
-                index: i,
-                road: name.clone(),
-                road_class: peak_mu
-                    .or_else(|| entry.map(|e| mu_peak[e]))
-                    .map(RoadClass::of_peak_mu),
-                from_s: entry.map(|e| t[e]),
-                from_m: entry.map(|e| dist[e]),
-                peak_mu,
-                peak_slip: mean(idx.iter().map(|&k| slip_peak[k])),
-                samples: idx.len(),
-                slip_p10: percentile(&mut s, 0.10),
-                slip_p50: percentile(&mut s, 0.50),
-                slip_p90: percentile(&mut s, 0.90),
-                mu_utilization: match (mu_used, peak_mu) {
-                    (Some(u), Some(p)) if p > 0.0 => Some(u / p),
-                    _ => None,
-                },
-                road_type_accuracy: accuracy(&mut idx.iter().copied()),
-            }
-        })
-        .collect();
-
-    let cmd = trace.get(Channel::PressureCmd);
-    let cycles = count_cycles(window.iter().map(|&k| cmd[k]), config.cycle_hysteresis_pa);
-    let fault = trace.get(Channel::Fault);
-
+    use measures as m;
+    let r = Run::new(trace, config);
     Summary {
         scenario: scenario.to_owned(),
         controller: controller.to_owned(),
-        initial_speed_mps: v.first().copied().unwrap_or(f64::NAN),
-        final_speed_mps: v.last().copied().unwrap_or(f64::NAN),
-        simulated_time_s: t.last().copied().unwrap_or(0.0),
-        stopped: stop.is_some(),
-        brake_application_s: app_t,
-        stopping_distance_m: match (app, stop) {
-            (Some(a), Some(s)) => Some(dist[s] - dist[a]),
-            _ => None,
-        },
-        stopping_time_s: match (app, stop) {
-            (Some(a), Some(s)) => Some(t[s] - t[a]),
-            _ => None,
-        },
-        mean_deceleration_mps2,
-        abs_window_s: window_s,
-        adhesion_utilization,
-        adhesion_utilization_r13h,
-        wheel_lock_time_s,
-        wheel_lock_time_raw_s,
-        longest_lock_s,
-        wheel_locked_above_cutout: wheel_lock_time_s > 0.0,
-        max_slip_above_cutout,
-        segments,
-        belt_speed_estimate_rmse_mps: rmse(trace.get(Channel::BeltSpeedEst), v, &window),
-        mu_estimate_rmse: rmse(trace.get(Channel::MuEst), mu, &window),
-        road_type_accuracy: accuracy(&mut window.iter().copied()),
-        pressure_cycles_per_s: (window_s > 0.0).then(|| cycles as f64 / window_s),
-        fault_time_s: (0..n)
-            .filter(|&k| fault[k] != 0.0)
-            .map(interval)
-            .fold(0.0, |a, b| a + b),
+        initial_speed_mps: m::initial_speed_mps(&r),
+        final_speed_mps: m::final_speed_mps(&r),
+        simulated_time_s: m::simulated_time_s(&r),
+        stopped: m::stopped(&r),
+        brake_application_s: m::brake_application_s(&r),
+        stopping_distance_m: m::stopping_distance_m(&r),
+        stopping_time_s: m::stopping_time_s(&r),
+        mean_deceleration_mps2: m::mean_deceleration_mps2(&r),
+        abs_window_s: m::abs_window_s(&r),
+        adhesion_utilization: m::adhesion_utilization(&r),
+        adhesion_utilization_r13h: m::adhesion_utilization_r13h(&r),
+        wheel_lock_time_s: m::wheel_lock_time_s(&r),
+        wheel_lock_time_raw_s: m::wheel_lock_time_raw_s(&r),
+        longest_lock_s: m::longest_lock_s(&r),
+        wheel_locked_above_cutout: m::wheel_locked_above_cutout(&r),
+        max_slip_above_cutout: m::max_slip_above_cutout(&r),
+        segments: m::segments(&r),
+        belt_speed_estimate_rmse_mps: m::belt_speed_estimate_rmse_mps(&r),
+        mu_estimate_rmse: m::mu_estimate_rmse(&r),
+        road_type_accuracy: m::road_type_accuracy(&r),
+        pressure_cycles_per_s: m::pressure_cycles_per_s(&r),
+        fault_time_s: m::fault_time_s(&r),
     }
 }
 
@@ -620,15 +392,22 @@ mod tests {
     }
 
     #[test]
-    fn classes_follow_the_term_crossings() {
-        assert_eq!(RoadClass::of_peak_mu(0.05), RoadClass::Ice);
-        assert_eq!(RoadClass::of_peak_mu(0.19), RoadClass::Snow);
-        assert_eq!(RoadClass::of_peak_mu(0.80), RoadClass::Wet);
-        assert_eq!(RoadClass::of_peak_mu(1.17), RoadClass::Dry);
-        assert_eq!(RoadClass::of_road_type(0.35), RoadClass::Ice);
-        assert_eq!(RoadClass::of_road_type(0.45), RoadClass::Snow);
-        assert_eq!(RoadClass::of_road_type(0.55), RoadClass::Wet);
-        assert_eq!(RoadClass::of_road_type(0.70), RoadClass::Dry);
+    fn road_type_on_wet_is_judged_by_the_shipped_wet_term() {
+        let g = absbench_core::units::G_MPS2;
+        // A wet surface (µ* 0.8) and a controller answering 0.60 and then 0.64: both wet with the
+        // shipped term (centre 0.62); the stale centre 0.55 called 0.64 dry.
+        let tr = synthetic(20.0, 0.5 * g, 0.8, 0.1);
+        let mut rebuilt = Trace::with_capacity(tr.len());
+        for k in 0..tr.len() {
+            let mut row: Vec<f64> = Channel::ALL.iter().map(|&c| tr.get(c)[k]).collect();
+            row[Channel::RoadType as usize] = if k % 2 == 0 { 0.60 } else { 0.64 };
+            rebuilt.push_values(&row);
+        }
+        let s = summarize(&rebuilt, &MetricsConfig::default(), "x", "y");
+        assert_eq!(s.road_type_accuracy, Some(1.0));
+        assert_eq!(s.segments[0].road_class, Some(RoadClass::Wet));
+        let json = serde_json::to_value(&s.segments[0]).unwrap();
+        assert_eq!(json["road_class"], "wet");
     }
 
     #[test]
@@ -666,6 +445,6 @@ mod tests {
     #[test]
     fn cycles_ignore_small_ripple() {
         let p = [0.0, 1.0, 0.9, 1.1, 0.5, 2.0, 0.0];
-        assert_eq!(count_cycles(p.iter().copied(), 0.3), 2);
+        assert_eq!(measures::count_cycles(p.iter().copied(), 0.3), 2);
     }
 }
