@@ -233,7 +233,8 @@ impl RoadClasses {
         }
         let mut peak_mu_bounds = [0.0; 3];
         for i in 0..3 {
-            peak_mu_bounds[i] = crossing(in_mfs[i], in_mfs[i + 1], in_centres[i], in_centres[i + 1]);
+            peak_mu_bounds[i] =
+                crossing(in_mfs[i], in_mfs[i + 1], in_centres[i], in_centres[i + 1]);
         }
         let mut order = RoadClass::ALL;
         order.sort_by(|a, b| centres[*a as usize].total_cmp(&centres[*b as usize]));
@@ -324,14 +325,22 @@ impl RoadClasses {
     /// The class of a road-type output value: the class of the nearest centre.
     #[must_use]
     pub fn of_road_type(&self, road_type: f64) -> RoadClass {
-        let i = self.output_bounds.iter().filter(|&&b| road_type >= b).count();
+        let i = self
+            .output_bounds
+            .iter()
+            .filter(|&&b| road_type >= b)
+            .count();
         self.order[i]
     }
 
     /// The true class of a surface of peak friction `peak_mu`.
     #[must_use]
     pub fn of_peak_mu(&self, peak_mu: f64) -> RoadClass {
-        let i = self.peak_mu_bounds.iter().filter(|&&b| peak_mu >= b).count();
+        let i = self
+            .peak_mu_bounds
+            .iter()
+            .filter(|&&b| peak_mu >= b)
+            .count();
         RoadClass::ALL[i]
     }
 }
@@ -405,8 +414,14 @@ mod tests {
     #[test]
     fn a_user_file_moves_the_classes() {
         let text = shipped::ROAD_TYPE_FIS
-            .replace("'wet':'trimf',[0.52 0.62 0.72]", "'wet':'trimf',[0.45 0.55 0.65]")
-            .replace("'dry':'trapmf',[0.85 1.1 1.5 1.5]", "'dry':'trapmf',[0.9 1.2 1.5 1.5]");
+            .replace(
+                "'wet':'trimf',[0.52 0.62 0.72]",
+                "'wet':'trimf',[0.45 0.55 0.65]",
+            )
+            .replace(
+                "'dry':'trapmf',[0.85 1.1 1.5 1.5]",
+                "'dry':'trapmf',[0.9 1.2 1.5 1.5]",
+            );
         let c = RoadClasses::from_fis_text(&text, Path::new("user.fis")).unwrap();
         assert!((c.centre(RoadClass::Wet) - 0.55).abs() < 1e-12);
         assert_eq!(c.of_road_type(0.64), RoadClass::Dry);
@@ -421,7 +436,10 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("user.fis") && e.contains("damp"), "{e}");
-        let text = shipped::ROAD_TYPE_FIS.replace("MF1='ice':'trapmf',[0 0 0.05 0.15]", "MF1='ice':'trapmf',[1.3 1.4 1.5 1.5]");
+        let text = shipped::ROAD_TYPE_FIS.replace(
+            "MF1='ice':'trapmf',[0 0 0.05 0.15]",
+            "MF1='ice':'trapmf',[1.3 1.4 1.5 1.5]",
+        );
         let e = RoadClasses::from_fis_text(&text, Path::new("user.fis"))
             .unwrap_err()
             .to_string();

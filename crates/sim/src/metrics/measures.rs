@@ -360,10 +360,7 @@ pub fn road_type_accuracy(r: &Run) -> Option<f64> {
 #[must_use]
 pub fn pressure_cycles_per_s(r: &Run) -> Option<f64> {
     let cmd = r.trace.get(Channel::PressureCmd);
-    let cycles = count_cycles(
-        r.window.iter().map(|&k| cmd[k]),
-        r.cfg.cycle_hysteresis_pa,
-    );
+    let cycles = count_cycles(r.window.iter().map(|&k| cmd[k]), r.cfg.cycle_hysteresis_pa);
     let window_s = abs_window_s(r);
     (window_s > 0.0).then(|| cycles as f64 / window_s)
 }

@@ -2,6 +2,7 @@
 
 mod determinism;
 mod no_alloc;
+mod paper_bands;
 mod partial;
 mod physics;
 mod requirements;
