@@ -6,18 +6,79 @@ use std::path::{Path, PathBuf};
 use absbench_core::units::BAR_TO_PA;
 use absbench_sim::Channel;
 use absbench_sim::metrics::RoadClass;
+use absbench_sim::metrics::road_classes_for;
+use anyhow::Context as _;
+use plotters::style::RGBColor;
 
 use super::Outcome;
-use super::plot::{PALETTE, Panel, Series, figure};
+use super::plot::{Marker, PALETTE, Panel, Series, figure, tick};
 
-/// Centre of the road block's output term for a road class (MODEL.md Table III).
-fn class_centre(c: RoadClass) -> f64 {
-    match c {
-        RoadClass::Ice => 0.35,
-        RoadClass::Snow => 0.45,
-        RoadClass::Wet => 0.55,
-        RoadClass::Dry => 0.70,
+/// The real (bench) signals: drawn last, on top.
+const REAL: RGBColor = RGBColor(20, 20, 20);
+/// The controller's estimates.
+const ESTIMATE: RGBColor = RGBColor(230, 120, 20);
+/// The simplified model's run.
+const SIMULATED: RGBColor = RGBColor(44, 160, 44);
+/// The wheel.
+const WHEEL: RGBColor = RGBColor(31, 119, 180);
+/// Measured (sensor) signals.
+const MEASURED: RGBColor = RGBColor(0, 170, 200);
+/// References and commands.
+const REFERENCE: RGBColor = RGBColor(214, 39, 40);
+/// The driver.
+const DRIVER: RGBColor = RGBColor(150, 150, 150);
+/// Event markers.
+const EVENT: RGBColor = RGBColor(110, 110, 110);
+
+/// A peak slip at or above this is "no interior peak" (a curve still rising at s = 1: ice).
+const NO_PEAK_SLIP: f64 = 0.999;
+/// Longest figure title, characters.
+const MAX_TITLE: usize = 115;
+
+/// The figure title: what the test is (scenario name and description) and who controls it.
+fn title(o: &Outcome, what: &str) -> String {
+    let d = o.scenario.description.trim();
+    let t = if d.is_empty() {
+        format!("{} ({what})", o.scenario.name)
+    } else {
+        format!("{} ({what}): {d}", o.scenario.name)
+    };
+    if t.chars().count() > MAX_TITLE {
+        let cut: String = t.chars().take(MAX_TITLE - 1).collect();
+        format!("{cut}…")
+    } else {
+        t
     }
+}
+
+/// Marks each surface change (when the wheel entered the segment) on a run.
+fn mu_jumps(o: &Outcome, color: RGBColor, out: &mut Vec<Marker>) {
+    for g in o.summary.segments.iter().skip(1) {
+        if let Some(t) = g.from_s {
+            if out
+                .iter()
+                .any(|m| (m.t_s - t).abs() < 5e-3 && m.label.starts_with('µ'))
+            {
+                continue;
+            }
+            out.push(Marker {
+                t_s: t,
+                label: format!("µ jump → {}", g.road),
+                color,
+            });
+        }
+    }
+}
+
+/// The time the belt speed falls below the controller's cut-out speed after the application.
+fn cutout_time_s(o: &Outcome) -> Option<f64> {
+    let t = o.trace.get(Channel::Time);
+    let v = o.trace.get(Channel::BeltSpeed);
+    let app = o.summary.brake_application_s?;
+    let cut = o.scenario.cutout_speed_mps();
+    (0..t.len())
+        .find(|&k| t[k] >= app && v[k] < cut)
+        .map(|k| t[k])
 }
 
 /// Writes `stem.png` and `stem.svg`: (a) belt speeds: real (measured), simulated (the simplified model,
@@ -31,68 +92,45 @@ pub(crate) fn run_figure(
     let tr = &o.trace;
     let t = tr.get(Channel::Time);
     let bar = 1.0 / BAR_TO_PA;
-    let mut speeds = vec![Series::new(
-        "belt (real)",
-        t,
-        tr.get(Channel::BeltSpeedMeas),
-        1.0,
-        PALETTE[0],
-    )];
-    if !speeds[0].has_data() {
-        speeds[0] = Series::new(
-            "belt (real)",
-            t,
-            tr.get(Channel::BeltSpeed),
-            1.0,
-            PALETTE[0],
-        );
-    }
+    // Bottom to top: estimates and models first, the real signal last.
+    let mut speeds = Vec::new();
     if let Some(s) = simulated {
         speeds.push(Series::new(
             "belt (simulated)",
             s.trace.get(Channel::Time),
             s.trace.get(Channel::BeltSpeed),
             1.0,
-            PALETTE[2],
+            SIMULATED,
         ));
     }
     speeds.push(Series::new(
-        "belt (estimated)",
+        "belt (estimated v̂)",
         t,
         tr.get(Channel::BeltSpeedEst),
         1.0,
-        PALETTE[1],
+        ESTIMATE,
     ));
     speeds.push(Series::new(
         "wheel ω·re",
         t,
         tr.get(Channel::WheelSpeed),
         1.0,
-        PALETTE[4],
+        WHEEL,
     ));
+    let mut real = Series::new("belt (real)", t, tr.get(Channel::BeltSpeedMeas), 1.0, REAL);
+    if !real.has_data() {
+        real = Series::new("belt (real)", t, tr.get(Channel::BeltSpeed), 1.0, REAL);
+    }
+    speeds.push(real.width(2));
     let mut pressures = vec![
         Series::new(
             "driver demand",
             t,
             tr.get(Channel::PressureDemand),
             bar,
-            PALETTE[5],
+            DRIVER,
         ),
-        Series::new("command", t, tr.get(Channel::PressureCmd), bar, PALETTE[3]),
-        Series::new(
-            "caliper (real)",
-            t,
-            tr.get(Channel::PressureCaliper),
-            bar,
-            PALETTE[0],
-        ),
-        Series::new(
-            "measured",
-            t,
-            tr.get(Channel::PressureMeas),
-            bar,
-            PALETTE[7],
-        ),
+        Series::new("command", t, tr.get(Channel::PressureCmd), bar, REFERENCE),
     ];
     if let Some(s) = simulated {
         pressures.push(Series::new(
@@ -100,13 +138,35 @@ pub(crate) fn run_figure(
             s.trace.get(Channel::Time),
             s.trace.get(Channel::PressureCaliper),
             bar,
-            PALETTE[2],
+            SIMULATED,
         ));
     }
+    pressures.push(Series::new(
+        "caliper (measured)",
+        t,
+        tr.get(Channel::PressureMeas),
+        bar,
+        MEASURED,
+    ));
+    pressures.push(Series::new(
+        "caliper (real)",
+        t,
+        tr.get(Channel::PressureCaliper),
+        bar,
+        REAL,
+    ));
+    let classes = road_classes_for(&o.scenario.controller)
+        .context("reading the road classes of the controller's road-type fis")?;
     let true_class: Vec<f64> = tr
         .get(Channel::MuPeak)
         .iter()
-        .map(|&m| class_centre(RoadClass::of_peak_mu(m)))
+        .map(|&m| {
+            if m.is_finite() {
+                classes.centre(classes.of_peak_mu(m))
+            } else {
+                f64::NAN
+            }
+        })
         .collect();
     let road = vec![
         Series::new(
@@ -114,21 +174,27 @@ pub(crate) fn run_figure(
             t,
             tr.get(Channel::RoadType),
             1.0,
-            PALETTE[1],
+            ESTIMATE,
         ),
-        Series::new("true surface class", t, &true_class, 1.0, PALETTE[0]),
+        Series::new("true surface class", t, &true_class, 1.0, REAL).width(2),
     ];
+    // s* only where the curve has an interior peak (none on ice: µ still rises at s = 1).
+    let peak: Vec<f64> = tr
+        .get(Channel::SlipPeak)
+        .iter()
+        .map(|&s| if s < NO_PEAK_SLIP { s } else { f64::NAN })
+        .collect();
     let slip = vec![
-        Series::new("slip (real)", t, tr.get(Channel::Slip), 1.0, PALETTE[0]),
+        Series::new("s* (peak of µ(s))", t, &peak, 1.0, SIMULATED).width(2),
+        Series::new("s_ref", t, tr.get(Channel::SlipRef), 1.0, REFERENCE),
         Series::new(
-            "slip (estimated)",
+            "slip (estimated ŝ)",
             t,
             tr.get(Channel::SlipEst),
             1.0,
-            PALETTE[4],
+            ESTIMATE,
         ),
-        Series::new("s_ref", t, tr.get(Channel::SlipRef), 1.0, PALETTE[1]),
-        Series::new("s* (peak)", t, tr.get(Channel::SlipPeak), 1.0, PALETTE[2]),
+        Series::new("slip (real)", t, tr.get(Channel::Slip), 1.0, REAL),
     ];
     let panels = [
         Panel {
@@ -144,7 +210,13 @@ pub(crate) fn run_figure(
             y_range: None,
         },
         Panel {
-            title: "(c) kind of road".into(),
+            title: format!(
+                "(c) kind of road (ice {}, snow {}, wet {}, dry {})",
+                tick(classes.centre(RoadClass::Ice)),
+                tick(classes.centre(RoadClass::Snow)),
+                tick(classes.centre(RoadClass::Wet)),
+                tick(classes.centre(RoadClass::Dry))
+            ),
             y_label: "road type (0 low µ … 1 high µ)".into(),
             series: road,
             y_range: Some((0.0, 1.0)),
@@ -156,13 +228,22 @@ pub(crate) fn run_figure(
             y_range: Some((0.0, 1.0)),
         },
     ];
-    let title = format!("{}, controller {}", o.scenario.name, o.summary.controller);
+    let mut markers = Vec::new();
+    mu_jumps(o, EVENT, &mut markers);
+    if let Some(tc) = cutout_time_s(o) {
+        markers.push(Marker {
+            t_s: tc,
+            label: format!("ABS cut-out ({} m/s)", tick(o.scenario.cutout_speed_mps())),
+            color: EVENT,
+        });
+    }
+    let title = title(o, &format!("controller {}", o.summary.controller));
     // The time axis spans the bench's run; a simplified model that does not stop is cut there.
     let x_range = match (t.first(), t.last()) {
         (Some(&a), Some(&b)) => Some((a, b)),
         _ => None,
     };
-    figure(stem, &title, &panels, 2, x_range)
+    figure(stem, &title, &panels, 2, x_range, &markers)
 }
 
 /// Writes `stem.png` and `stem.svg` overlaying every controller: belt speed, wheel speed, slip and
@@ -210,14 +291,26 @@ pub(crate) fn overlay_figure(stem: &Path, outcomes: &[Outcome]) -> anyhow::Resul
             y_range: None,
         },
     ];
-    let name = outcomes
-        .first()
-        .map_or("comparison", |o| o.scenario.name.as_str());
-    figure(
-        stem,
-        &format!("{name}: controllers compared"),
-        &panels,
-        2,
-        None,
-    )
+    let mut markers = Vec::new();
+    for (i, o) in outcomes.iter().enumerate() {
+        mu_jumps(o, EVENT, &mut markers);
+        // Each controller's cut-out in its own colour (unlabelled: the legend gives the colour).
+        if let Some(tc) = cutout_time_s(o) {
+            markers.push(Marker {
+                t_s: tc,
+                label: String::new(),
+                color: PALETTE[i % PALETTE.len()],
+            });
+        }
+    }
+    let title = outcomes.first().map_or_else(
+        || "controllers compared".to_owned(),
+        |o| {
+            title(
+                o,
+                "controllers compared; dashed: µ jumps and each one's ABS cut-out",
+            )
+        },
+    );
+    figure(stem, &title, &panels, 2, None, &markers)
 }
