@@ -70,6 +70,14 @@ fn mu_jumps(o: &Outcome, color: RGBColor, out: &mut Vec<Marker>) {
     }
 }
 
+/// The peak slip s* where the curve has an interior peak, NaN (not drawn) where it has none.
+fn interior_peaks(slip_peak: &[f64]) -> Vec<f64> {
+    slip_peak
+        .iter()
+        .map(|&s| if s < NO_PEAK_SLIP { s } else { f64::NAN })
+        .collect()
+}
+
 /// The time the belt speed falls below the controller's cut-out speed after the application.
 fn cutout_time_s(o: &Outcome) -> Option<f64> {
     let t = o.trace.get(Channel::Time);
@@ -179,11 +187,7 @@ pub(crate) fn run_figure(
         Series::new("true surface class", t, &true_class, 1.0, REAL).width(2),
     ];
     // s* only where the curve has an interior peak (none on ice: µ still rises at s = 1).
-    let peak: Vec<f64> = tr
-        .get(Channel::SlipPeak)
-        .iter()
-        .map(|&s| if s < NO_PEAK_SLIP { s } else { f64::NAN })
-        .collect();
+    let peak = interior_peaks(tr.get(Channel::SlipPeak));
     let slip = vec![
         Series::new("s* (peak of µ(s))", t, &peak, 1.0, SIMULATED).width(2),
         Series::new("s_ref", t, tr.get(Channel::SlipRef), 1.0, REFERENCE),
@@ -313,4 +317,17 @@ pub(crate) fn overlay_figure(stem: &Path, outcomes: &[Outcome]) -> anyhow::Resul
         },
     );
     figure(stem, &title, &panels, 2, None, &markers)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_peak_slip_is_not_drawn() {
+        let p = interior_peaks(&[0.15, 1.0, 0.999, 0.4]);
+        assert_eq!(p[0], 0.15);
+        assert!(p[1].is_nan() && p[2].is_nan());
+        assert_eq!(p[3], 0.4);
+    }
 }

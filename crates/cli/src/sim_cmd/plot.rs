@@ -264,7 +264,7 @@ fn legend_layout(labels: &[&str], width: u32) -> (Vec<(u32, u32)>, u32) {
     let mut out = Vec::with_capacity(labels.len());
     let (mut row, mut x) = (0u32, 0u32);
     for l in labels {
-        let w = 26 + (l.chars().count() as u32 * LEGEND_FONT * 3).div_ceil(5) + 14;
+        let w = 36 + (l.chars().count() as u32 * LEGEND_FONT * 11).div_ceil(20);
         if x > 0 && x + w > width {
             row += 1;
             x = 0;

@@ -150,7 +150,7 @@ pub(crate) struct Report {
     pub html: String,
 }
 
-/// What the paper reports for a test (Section IV; MODEL.md §4): a sentence, and per segment the slip.
+/// What the paper reports for a test (Section IV): a sentence, and per segment the slip.
 fn paper_says(stem: &str) -> (&'static str, &'static [&'static str]) {
     if stem.starts_with("fig13") {
         (
@@ -175,7 +175,7 @@ fn paper_says(stem: &str) -> (&'static str, &'static [&'static str]) {
     }
 }
 
-/// The issue's band for the median slip of a surface class.
+/// The project's band for the median slip of a surface class.
 pub(crate) fn slip_band(class: Option<RoadClass>) -> Option<(f64, f64)> {
     match class? {
         RoadClass::Dry => Some((0.10, 0.16)),
@@ -218,7 +218,7 @@ fn segment_checks(g: &SegmentSummary, out: &mut Vec<Check>) {
     }
 }
 
-/// Every band check of one run (the issue's "results to reach").
+/// Every band check of one run (the results the reproduction must reach).
 pub(crate) fn checks(s: &Summary) -> Vec<Check> {
     let mut out = Vec::new();
     for g in &s.segments {
@@ -261,10 +261,83 @@ fn speed_difference_rms(a: &Outcome, b: &Outcome) -> Option<f64> {
     })
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dates_are_civil() {
+        assert_eq!(civil_from_days(0), (1970, 1, 1));
+        assert_eq!(civil_from_days(11_017), (2000, 3, 1));
+        assert_eq!(civil_from_days(20_802), (2026, 12, 15));
+    }
+
+    #[test]
+    fn provenance_names_version_and_commit() {
+        let p = provenance("2026-12-15");
+        assert!(
+            p.contains(env!("CARGO_PKG_VERSION")) && p.contains("2026-12-15"),
+            "{p}"
+        );
+        assert!(!p.contains("commit )"), "{p}");
+    }
+}
+
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
+}
+
+/// The glossary under the report's introduction (Markdown).
+const GLOSSARY: &str = "\
+**Glossary.**\n\n\
+| term | meaning |\n\
+|---|---|\n\
+| ABS window | from the brake application to the moment the belt speed falls below the controller's cut-out speed (3 m/s): below it every controller hands the driver's pressure back |\n\
+| ε, adhesion utilisation | the achieved velocity drop over the ideal one in the ABS window, the ideal deceleration being µ*·g, the best the surface under the wheel allows at each moment: 1 is the physical limit |\n\
+| R13-H window | ε restricted to 12.5 ≥ v ≥ 4.17 m/s (45 → 15 km/h), the speed range of the UN ECE R13-H adhesion-utilisation test |\n\
+| µ, µ* | µ: the friction coefficient the tyre transmits at its slip; µ*: the peak of the surface's µ(s) curve (at slip s*) |\n\
+| µ/µ* | mean µ used over mean µ* on a segment: how close the wheel runs to the top of the curve |\n\
+| slip p10, p50, p90 | percentiles of the true slip on a segment, without the first 0.3 s after the wheel entered it |\n\
+| road type right | share of the ABS window's samples whose road-type output (nearest centre of the road-type block's output terms) names the true class of the surface (from its µ*, by the block's adhesion terms) |\n\
+| wheel lock time | time with slip > 0.5 while the belt runs above 3 m/s and ABS has not cut out |\n\
+| max slip above cut-out (settled) | the largest slip in the ABS window, without the first 0.3 s after the application and after each surface change (the settle window: the transient of a µ jump does not count) |\n\
+| v̂ RMS error | RMS difference between the controller's belt-speed estimate and the true belt speed over the ABS window |\n\
+\n";
+
+/// The report's provenance line: version, commit (from the build) and date.
+fn provenance(date: &str) -> String {
+    format!(
+        "absbench {} (commit {}), run on {date}.",
+        env!("CARGO_PKG_VERSION"),
+        env!("ABSBENCH_GIT_COMMIT")
+    )
+}
+
+/// Today's date (UTC) as YYYY-MM-DD, from the system clock ("unknown date" if it is before 1970).
+fn today_utc() -> String {
+    match std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH) {
+        Ok(d) => {
+            let (y, m, day) = civil_from_days((d.as_secs() / 86_400) as i64);
+            format!("{y:04}-{m:02}-{day:02}")
+        }
+        Err(_) => "unknown date".to_owned(),
+    }
+}
+
+/// The proleptic Gregorian date of `days` since 1970-01-01 (H. Hinnant's days-to-civil algorithm).
+fn civil_from_days(days: i64) -> (i64, u32, u32) {
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    (y, m, d)
 }
 
 /// Builds the paper report.
@@ -276,19 +349,22 @@ pub(crate) fn paper_report(tests: &[PaperTest]) -> Report {
         md,
         "# absbench: the paper's tests (Cabrera et al. 2005, Section IV)\n"
     );
+    let _ = writeln!(md, "{}\n", provenance(&today_utc()));
     let _ = writeln!(
         md,
         "Every test starts at 27.2 m/s with the driver's full pressure from t = 0. \"Real\" is the \
          full bench model (hydraulic valve, notched-disc wheel sensor, noisy pressure sensor); \
-         \"simulated\" is the simplified model (ideal sensors; the valve as a plain first-order lag, without dead time or rate limits) run with the same \
-         controller; \"estimated\" is the controller's eq.-6 belt-speed estimate. The model's \
-         numbers are a reconstruction (MODEL.md): the paper's tables were lost.\n"
+         \"simulated\" is the simplified model (ideal sensors; the valve as a plain first-order lag, \
+         without dead time or rate limits) run with the same controller; \"estimated\" is the \
+         controller's eq.-6 belt-speed estimate. The paper's parameter tables were lost: the model's \
+         numbers are absbench's reconstruction of them (`docs/model.md` in the source tree).\n"
     );
     let _ = writeln!(
         md,
-        "Bands (issue #5): slip p50 dry 0.10–0.16, wet 0.12–0.20, snow 0.12–0.22; no locked wheel \
+        "Bands: slip p50 dry 0.10–0.16, wet 0.12–0.20, snow 0.12–0.22; no locked wheel \
          above the cut-out speed; adhesion utilisation ≥ 0.85; v̂ RMS error < 0.5 m/s.\n"
     );
+    md += GLOSSARY;
     let mut all_pass = 0usize;
     let mut all_total = 0usize;
     for t in tests {
@@ -340,7 +416,7 @@ pub(crate) fn paper_report(tests: &[PaperTest]) -> Report {
         let _ = writeln!(md);
         let _ = writeln!(md, "| measure | real bench | simulated model |");
         let _ = writeln!(md, "|---|---|---|");
-        let rows: [(&str, String, String); 9] = [
+        let rows: [(&str, String, String); 10] = [
             (
                 "stopping distance (m)",
                 f(s.stopping_distance_m, 2),
@@ -370,6 +446,11 @@ pub(crate) fn paper_report(tests: &[PaperTest]) -> Report {
                 "wheel lock time incl. after the cut-out (s)",
                 format!("{:.3}", s.wheel_lock_time_raw_s),
                 format!("{:.3}", sim.wheel_lock_time_raw_s),
+            ),
+            (
+                "max slip above cut-out (settled)",
+                f(s.max_slip_above_cutout, 3),
+                f(sim.max_slip_above_cutout, 3),
             ),
             (
                 "v̂ RMS error (m/s)",

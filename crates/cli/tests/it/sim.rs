@@ -246,3 +246,91 @@ fn paper_writes_every_test_and_a_self_contained_report() {
     assert_eq!(html.matches("<svg").count(), 4);
     assert!(!html.contains("src=\"http") && !html.contains("href=\"http"));
 }
+
+#[test]
+fn paper_report_names_its_build_explains_its_terms_and_points_nowhere_outside() {
+    // One of the paper's tests is enough for the report's frame.
+    let dir = tempfile::tempdir().unwrap();
+    let scenarios = dir.path().join("scenarios");
+    fs::create_dir(&scenarios).unwrap();
+    fs::copy(
+        repo_root().join("scenarios/paper/fig14-dry-wet.toml"),
+        scenarios.join("fig14-dry-wet.toml"),
+    )
+    .unwrap();
+    let out = dir.path().join("paper");
+    let (o, _, stderr) = run(absbench()
+        .arg("paper")
+        .arg("--scenarios")
+        .arg(&scenarios)
+        .arg("--out")
+        .arg(&out));
+    assert!(o.status.success(), "{stderr}");
+    let md = fs::read_to_string(out.join("report.md")).unwrap();
+    let html = fs::read_to_string(out.join("report.html")).unwrap();
+    let head: String = md.lines().take(4).collect::<Vec<_>>().join("\n");
+    assert!(
+        head.contains(&format!("absbench {}", env!("CARGO_PKG_VERSION")))
+            && head.contains("(commit ")
+            && head.contains("run on 20"),
+        "{head}"
+    );
+    for term in [
+        "adhesion utilisation",
+        "R13-H window",
+        "µ/µ*",
+        "road type right",
+        "max slip above cut-out",
+    ] {
+        assert!(md.contains(&format!("| {term}")), "glossary lacks {term}");
+    }
+    assert!(md.contains("settle window"));
+    for text in [&md, &html] {
+        for bad in ["shared/", "MODEL.md", "issue", "#5"] {
+            assert!(!text.contains(bad), "the report mentions `{bad}`");
+        }
+    }
+}
+
+#[test]
+fn figures_mark_events_and_keep_plain_ticks() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = MINIMAL
+        .replace("initial_speed_mps = 27.2", "initial_speed_mps = 15.0")
+        .replace(
+            "from_s = 2.5\nroad = \"ice\"",
+            "from_s = 1.0\nroad = \"snow\"",
+        );
+    let scen = write(dir.path(), "s.toml", &text);
+    let out = dir.path().join("out");
+    let (o, _, stderr) = run(absbench().arg("run").arg(&scen).arg("--out").arg(&out));
+    assert!(o.status.success(), "{stderr}");
+    let svg = fs::read_to_string(out.join("figure.svg")).unwrap();
+    // The texts of the figure, trimmed.
+    let texts: Vec<&str> = svg
+        .split("<text")
+        .skip(1)
+        .filter_map(|t| t.split_once('>')?.1.split_once("</text>"))
+        .map(|(body, _)| body.trim())
+        .collect();
+    assert!(
+        texts.contains(&"µ jump → snow"),
+        "the surface change is marked"
+    );
+    assert!(
+        texts.contains(&"ABS cut-out (3 m/s)"),
+        "the cut-out is marked"
+    );
+    assert!(
+        texts
+            .iter()
+            .any(|t| t.starts_with("wet-to-ice (controller paper-fuzzy)")),
+        "the title names the test: {texts:?}"
+    );
+    assert!(texts.contains(&"100"), "plain pressure ticks: {texts:?}");
+    let padded: Vec<&&str> = texts
+        .iter()
+        .filter(|t| t.parse::<f64>().is_ok() && t.contains('.') && t.ends_with('0'))
+        .collect();
+    assert!(padded.is_empty(), "ticks with trailing zeros: {padded:?}");
+}
