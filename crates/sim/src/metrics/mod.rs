@@ -392,6 +392,31 @@ mod tests {
     }
 
     #[test]
+    fn docs_trace_md_lists_every_column_and_key() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/trace.md");
+        let doc = std::fs::read_to_string(path).expect("docs/trace.md");
+        for ch in Channel::ALL {
+            assert!(
+                doc.contains(&format!("| `{}` |", ch.name())),
+                "trace.md lacks {}",
+                ch.name()
+            );
+        }
+        let g = absbench_core::units::G_MPS2;
+        let s = summarize(
+            &synthetic(20.0, 0.5 * g, 0.8, 0.1),
+            &MetricsConfig::default(),
+            "x",
+            "y",
+        );
+        let json = serde_json::to_value(&s).unwrap();
+        let seg = json["segments"][0].as_object().unwrap().keys().cloned();
+        for key in json.as_object().unwrap().keys().cloned().chain(seg) {
+            assert!(doc.contains(&format!("`{key}`")), "trace.md lacks {key}");
+        }
+    }
+
+    #[test]
     fn road_type_on_wet_is_judged_by_the_shipped_wet_term() {
         let g = absbench_core::units::G_MPS2;
         // A wet surface (µ* 0.8) and a controller answering 0.60 and then 0.64: both wet with the
