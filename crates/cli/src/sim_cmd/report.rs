@@ -8,6 +8,7 @@ use absbench_sim::Channel;
 use absbench_sim::metrics::{RoadClass, SegmentSummary, Summary};
 
 use super::Outcome;
+use super::plot::tick;
 
 /// A table in three forms.
 pub(crate) struct Table {
@@ -289,22 +290,31 @@ fn escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
-/// The glossary under the report's introduction (Markdown).
-const GLOSSARY: &str = "\
-**Glossary.**\n\n\
+/// The glossary under the report's introduction (Markdown), with the metrics' default thresholds.
+fn glossary() -> String {
+    let c = absbench_sim::metrics::MetricsConfig::default();
+    let cut = tick(c.cutout_speed_mps);
+    let settle = tick(c.settle_s);
+    let lock_slip = tick(c.lock_slip);
+    let lock_v = tick(c.lock_min_speed_mps);
+    let hi = tick(absbench_sim::metrics::R13H_HIGH_MPS);
+    let lo = tick(absbench_sim::metrics::R13H_LOW_MPS);
+    format!(
+        "**Glossary.**\n\n\
 | term | meaning |\n\
 |---|---|\n\
-| ABS window | from the brake application to the moment the belt speed falls below the controller's cut-out speed (3 m/s): below it every controller hands the driver's pressure back |\n\
+| ABS window | from the brake application to the moment the belt speed falls below the controller's cut-out speed ({cut} m/s): below it every controller hands the driver's pressure back |\n\
 | ε, adhesion utilisation | the achieved velocity drop over the ideal one in the ABS window, the ideal deceleration being µ*·g, the best the surface under the wheel allows at each moment: 1 is the physical limit |\n\
-| R13-H window | ε restricted to 12.5 ≥ v ≥ 4.17 m/s (45 → 15 km/h), the speed range of the UN ECE R13-H adhesion-utilisation test |\n\
+| R13-H window | ε restricted to {hi} ≥ v ≥ {lo} m/s (45 → 15 km/h), the speed range of the UN ECE R13-H adhesion-utilisation test |\n\
 | µ, µ* | µ: the friction coefficient the tyre transmits at its slip; µ*: the peak of the surface's µ(s) curve (at slip s*) |\n\
 | µ/µ* | mean µ used over mean µ* on a segment: how close the wheel runs to the top of the curve |\n\
-| slip p10, p50, p90 | percentiles of the true slip on a segment, without the first 0.3 s after the wheel entered it |\n\
+| slip p10, p50, p90 | percentiles of the true slip on a segment, without the first {settle} s after the wheel entered it |\n\
 | road type right | share of the ABS window's samples whose road-type output (nearest centre of the road-type block's output terms) names the true class of the surface (from its µ*, by the block's adhesion terms) |\n\
-| wheel lock time | time with slip > 0.5 while the belt runs above 3 m/s and ABS has not cut out |\n\
-| max slip above cut-out (settled) | the largest slip in the ABS window, without the first 0.3 s after the application and after each surface change (the settle window: the transient of a µ jump does not count) |\n\
-| v̂ RMS error | RMS difference between the controller's belt-speed estimate and the true belt speed over the ABS window |\n\
-\n";
+| wheel lock time | time with slip > {lock_slip} while the belt runs above {lock_v} m/s and ABS has not cut out |\n\
+| max slip above cut-out (settled) | the largest slip in the ABS window, without the first {settle} s after the application and after each surface change (the settle window: the transient of a µ jump does not count) |\n\
+| v̂ RMS error | RMS difference between the controller's belt-speed estimate and the true belt speed over the ABS window |\n\n"
+    )
+}
 
 /// The report's provenance line: version, commit (from the build) and date.
 fn provenance(date: &str) -> String {
@@ -364,7 +374,7 @@ pub(crate) fn paper_report(tests: &[PaperTest]) -> Report {
         "Bands: slip p50 dry 0.10–0.16, wet 0.12–0.20, snow 0.12–0.22; no locked wheel \
          above the cut-out speed; adhesion utilisation ≥ 0.85; v̂ RMS error < 0.5 m/s.\n"
     );
-    md += GLOSSARY;
+    md += &glossary();
     let mut all_pass = 0usize;
     let mut all_total = 0usize;
     for t in tests {
