@@ -262,28 +262,6 @@ fn speed_difference_rms(a: &Outcome, b: &Outcome) -> Option<f64> {
     })
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn dates_are_civil() {
-        assert_eq!(civil_from_days(0), (1970, 1, 1));
-        assert_eq!(civil_from_days(11_017), (2000, 3, 1));
-        assert_eq!(civil_from_days(20_802), (2026, 12, 15));
-    }
-
-    #[test]
-    fn provenance_names_version_and_commit() {
-        let p = provenance("2026-12-15");
-        assert!(
-            p.contains(env!("CARGO_PKG_VERSION")) && p.contains("2026-12-15"),
-            "{p}"
-        );
-        assert!(!p.contains("commit )"), "{p}");
-    }
-}
-
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
@@ -642,4 +620,26 @@ fn markdown_to_html(md: &str, tests: &[PaperTest]) -> String {
         out += "</table>\n";
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dates_are_civil() {
+        assert_eq!(civil_from_days(0), (1970, 1, 1));
+        assert_eq!(civil_from_days(11_017), (2000, 3, 1));
+        assert_eq!(civil_from_days(20_802), (2026, 12, 15));
+    }
+
+    #[test]
+    fn provenance_names_version_and_commit() {
+        let p = provenance("2026-12-15");
+        assert!(
+            p.contains(env!("CARGO_PKG_VERSION")) && p.contains("2026-12-15"),
+            "{p}"
+        );
+        assert!(!p.contains("commit )"), "{p}");
+    }
 }
