@@ -280,10 +280,15 @@ impl RoadClasses {
     /// adhesion input and output terms).
     #[must_use]
     pub fn shipped() -> RoadClasses {
-        let name = PathBuf::from(format!("<shipped {}>", shipped::ROAD_TYPE_FIS_NAME));
-        // The shipped file is checked by this module's tests, so this cannot fail.
-        RoadClasses::from_fis_text(shipped::ROAD_TYPE_FIS, &name)
-            .unwrap_or_else(|e| unreachable!("shipped road-type fis: {e}"))
+        static SHIPPED: std::sync::OnceLock<RoadClasses> = std::sync::OnceLock::new();
+        SHIPPED
+            .get_or_init(|| {
+                let name = PathBuf::from(format!("<shipped {}>", shipped::ROAD_TYPE_FIS_NAME));
+                // The shipped file is checked by this module's tests, so this cannot fail.
+                RoadClasses::from_fis_text(shipped::ROAD_TYPE_FIS, &name)
+                    .unwrap_or_else(|e| unreachable!("shipped road-type fis: {e}"))
+            })
+            .clone()
     }
 
     /// The classes of the road-type block the paper's controller with `params` loads: the user's
