@@ -59,6 +59,7 @@ mod fuzzy_block;
 pub mod input;
 mod model;
 mod paper;
+pub mod road_class;
 #[cfg(feature = "serde")]
 pub mod serde_units;
 pub mod shipped;

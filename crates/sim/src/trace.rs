@@ -393,7 +393,13 @@ mod tests {
             fault: 28,
         };
         let mut t = Trace::with_capacity(1);
-        t.push(&row, &meas, 29.0, &BrakeCommand { pressure_pa: 30.0 }, &signals);
+        t.push(
+            &row,
+            &meas,
+            29.0,
+            &BrakeCommand { pressure_pa: 30.0 },
+            &signals,
+        );
         let expected: [(&str, f64); CHANNEL_COUNT] = [
             ("t_s", 1.0),
             ("belt_speed_mps", 2.0),

@@ -36,6 +36,7 @@ mod surfaces;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
+use absbench_control::road_class::RoadClasses;
 use absbench_control::{BenchModel, ControllerConfig, ControllerKind, ControllerPlan};
 use absbench_core::units::{BAR_TO_PA, G_MPS2, kph_to_mps};
 use absbench_plant::{
@@ -110,6 +111,9 @@ pub struct Scenario {
     pub sensors: SensorParams,
     /// The controller: its validated configuration, with its `.fis` systems loaded.
     pub controller: ControllerPlan,
+    /// The road classes (names and centres) of the controller's road-type system, for the
+    /// metrics and the figures (the shipped system's for controllers without one).
+    pub road_classes: RoadClasses,
     /// What looked implausible but is allowed (a speed above the bench's belt speed, a surface
     /// that starts after the run ends, …), with lines. `--strict` turns them into a failure.
     pub warnings: Vec<Problem>,
@@ -284,7 +288,11 @@ impl Scenario {
                 e.wheel_notches = s.sensors.wheel_notches;
             }
             // The shipped `.fis` files parse and every default validates (a unit test checks it).
-            s.controller = ControllerPlan::new(c).unwrap_or_else(|_| s.controller.clone());
+            if let Ok(plan) = ControllerPlan::new(c) {
+                s.road_classes = crate::metrics::road_classes_for(&plan)
+                    .unwrap_or_else(|_| RoadClasses::shipped());
+                s.controller = plan;
+            }
         }
         s
     }
@@ -372,6 +380,7 @@ impl Scenario {
             drum_radius_m: self.bench.drum_radius_m,
             belt_inertia_kg_m2: self.bench.belt_inertia_kg_m2,
             segments: self.segment_names(),
+            road_classes: self.road_classes.clone(),
             ..crate::metrics::MetricsConfig::default()
         }
     }
@@ -662,6 +671,20 @@ fn validate(
         text,
     };
     let controller = controller::config(p, w, raw.controller.as_ref(), &ctx);
+    let road_classes = match controller.as_ref().map(crate::metrics::road_classes_for) {
+        Some(Ok(c)) => c,
+        Some(Err(e)) => {
+            let span = raw.controller.as_ref().and_then(|t| {
+                t.get_ref()
+                    .iter()
+                    .find(|(k, _)| k.get_ref() == "road_fis")
+                    .map(|(_, v)| v.span())
+            });
+            p.at(span, format!("`controller.road_fis`: {e}"));
+            RoadClasses::shipped()
+        }
+        None => RoadClasses::shipped(),
+    };
     warnings(&raw, &t, &bench, &surfaces, w);
 
     if let (Some(v0), Some(span)) = (t.initial_speed_mps, t.speed_span.clone())
@@ -696,6 +719,7 @@ fn validate(
         pad_friction,
         sensors,
         controller: controller?,
+        road_classes,
         warnings: Vec::new(),
     })
 }

@@ -20,7 +20,9 @@ road = "dry-asphalt"
 "#;
 
 fn one_problem(text: &str, line: usize, needle: &str) {
-    let e = parse(text).err().unwrap_or_else(|| panic!("expected an error for:\n{text}"));
+    let e = parse(text)
+        .err()
+        .unwrap_or_else(|| panic!("expected an error for:\n{text}"));
     let p = problems(&e);
     assert_eq!(p.len(), 1, "{p:?}");
     assert_eq!(p[0].0, line, "{p:?}");
@@ -31,7 +33,11 @@ fn one_problem(text: &str, line: usize, needle: &str) {
 fn freeze_slip_zero_is_refused_by_the_one_range_table() {
     // Was accepted by the scenario's own table and refused by the controller's.
     let text = format!("{V2}[controller.estimator]\nfreeze_slip = 0.0\n");
-    one_problem(&text, 11, "`controller.estimator.freeze_slip` = 0 is out of range");
+    one_problem(
+        &text,
+        11,
+        "`controller.estimator.freeze_slip` = 0 is out of range",
+    );
 }
 
 #[test]
@@ -42,11 +48,7 @@ fn estimator_keys_nest_and_reach_every_estimator_based_kind() {
         let s = parse(&text).unwrap_or_else(|e| panic!("{kind}: {e}"));
         let est = s.controller.config().estimator().unwrap();
         assert_eq!(est.forgetting, 0.95, "{kind}");
-        assert_eq!(
-            est.rls,
-            absbench_control::RlsVariant::Standard,
-            "{kind}"
-        );
+        assert_eq!(est.rls, absbench_control::RlsVariant::Standard, "{kind}");
         // The disc the estimator knows is still the bench's.
         assert_eq!(est.wheel_notches, s.sensors.wheel_notches, "{kind}");
     }
@@ -54,18 +56,27 @@ fn estimator_keys_nest_and_reach_every_estimator_based_kind() {
 
 #[test]
 fn version_1_flat_estimator_keys_still_load_with_a_warning() {
-    let text = V2.replace("schema_version = 2\n", "")
-        .replace("kind = \"paper-fuzzy\"", "kind = \"paper-fuzzy\"\nforgetting = 0.95");
+    let text = V2.replace("schema_version = 2\n", "").replace(
+        "kind = \"paper-fuzzy\"",
+        "kind = \"paper-fuzzy\"\nforgetting = 0.95",
+    );
     let s = parse(&text).unwrap();
     assert_eq!(s.controller.config().estimator().unwrap().forgetting, 0.95);
     assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
     assert_eq!(s.warnings[0].line, 6);
-    assert!(s.warnings[0].msg.contains("controller.estimator.forgetting"));
+    assert!(
+        s.warnings[0]
+            .msg
+            .contains("controller.estimator.forgetting")
+    );
 }
 
 #[test]
 fn version_2_flat_estimator_key_says_where_it_moved() {
-    let text = V2.replace("kind = \"paper-fuzzy\"", "kind = \"paper-fuzzy\"\nforgetting = 0.95");
+    let text = V2.replace(
+        "kind = \"paper-fuzzy\"",
+        "kind = \"paper-fuzzy\"\nforgetting = 0.95",
+    );
     one_problem(&text, 7, "moved to `[controller.estimator]`");
 }
 
@@ -85,7 +96,10 @@ fn bar_keys_convert_and_report_in_bar() {
         panic!("pi")
     };
     assert_eq!(p.kp_pa, 50.0 * BAR_TO_PA);
-    let text = V2.replace("kind = \"paper-fuzzy\"", "kind = \"bang-bang\"\nrate_bar_per_s = -5");
+    let text = V2.replace(
+        "kind = \"paper-fuzzy\"",
+        "kind = \"bang-bang\"\nrate_bar_per_s = -5",
+    );
     one_problem(&text, 7, "`controller.rate_bar_per_s` = -5");
 }
 
@@ -96,7 +110,10 @@ fn every_parameter_of_every_kind_is_a_scenario_key() {
         let keys = controller_keys(kind);
         assert!(keys.contains(&"kind".to_owned()));
         if kind != absbench_control::ControllerKind::None {
-            assert!(keys.contains(&"cutout_speed_mps".to_owned()), "{kind}: {keys:?}");
+            assert!(
+                keys.contains(&"cutout_speed_mps".to_owned()),
+                "{kind}: {keys:?}"
+            );
         }
     }
     let oracle = controller_keys(absbench_control::ControllerKind::Oracle);
@@ -135,7 +152,10 @@ fn the_none_controller_carries_the_bench_maximum_pressure() {
     let out = absbench_sim::run(&s).unwrap();
     let cmd = out.trace.get(Channel::PressureCmd);
     let max = cmd.iter().copied().fold(0.0, f64::max);
-    assert!((max - 150.0 * BAR_TO_PA).abs() < 1.0, "max command {max} Pa");
+    assert!(
+        (max - 150.0 * BAR_TO_PA).abs() < 1.0,
+        "max command {max} Pa"
+    );
 }
 
 #[test]
@@ -164,11 +184,16 @@ fn too_many_points_are_refused_with_the_limit() {
 
 #[test]
 fn runs_too_large_to_record_or_step_are_refused_up_front() {
-    let text = V2.replace("duration_s = 3.0", "duration_s = 3600.0\nrecord_rate_hz = 1e6")
-        + "[bench]\ndt_s = 1e-6\n";
+    let text = V2.replace(
+        "duration_s = 3.0",
+        "duration_s = 3600.0\nrecord_rate_hz = 1e6",
+    ) + "[bench]\ndt_s = 1e-6\n";
     let e = parse(&text).err().unwrap();
     let p = problems(&e);
-    assert!(p.iter().any(|(l, m)| *l == 5 && m.contains("trace rows")), "{p:?}");
+    assert!(
+        p.iter().any(|(l, m)| *l == 5 && m.contains("trace rows")),
+        "{p:?}"
+    );
     assert!(p.iter().any(|(_, m)| m.contains("plant steps")), "{p:?}");
     // A plant step below a microsecond is refused outright.
     let text = format!("{V2}[bench]\ndt_s = 1e-9\n");
@@ -180,14 +205,21 @@ fn implausible_values_are_warnings() {
     // A km/h value typed into the m/s key.
     let s = parse(&V2.replace("initial_speed_mps = 27.2", "initial_speed_mps = 144")).unwrap();
     assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
-    assert!(s.warnings[0].msg.contains("maximum belt speed"), "{:?}", s.warnings);
+    assert!(
+        s.warnings[0].msg.contains("maximum belt speed"),
+        "{:?}",
+        s.warnings
+    );
     assert_eq!(s.warnings[0].line, 3);
     // A surface that starts after the run ends, and a slow record rate.
     let text = V2.replace("duration_s = 3.0", "duration_s = 3.0\nrecord_rate_hz = 5.0")
         + "[[surface]]\nfrom_s = 4.0\nroad = \"ice\"\n";
     let s = parse(&text).unwrap();
     let msgs: Vec<&str> = s.warnings.iter().map(|w| w.msg.as_str()).collect();
-    assert!(msgs.iter().any(|m| m.contains("after the run ends")), "{msgs:?}");
+    assert!(
+        msgs.iter().any(|m| m.contains("after the run ends")),
+        "{msgs:?}"
+    );
     assert!(msgs.iter().any(|m| m.contains("fewer than 10")), "{msgs:?}");
     // The paper's scenarios are clean.
     for f in std::fs::read_dir(repo_root().join("scenarios/paper")).unwrap() {
