@@ -388,6 +388,27 @@ impl OutputDir {
         })
     }
 
+    /// A temporary stem in this folder, `.NAME-render`, for files that a library writes itself
+    /// (a plot writes `STEM.png` and `STEM.svg`); [`OutputDir::adopt`] then moves each into place.
+    #[must_use]
+    pub fn render_stem(&self, name: &str) -> PathBuf {
+        self.path.join(format!(".{name}-render"))
+    }
+
+    /// Moves a file a library rendered at `from` (inside this folder) to `rel`, recording it and
+    /// refusing a symbolic link or a folder there; returns the final path.
+    ///
+    /// # Errors
+    /// A bad `rel`, a link or a folder in the way, any I/O error.
+    pub fn adopt(&self, from: &Path, rel: &Path) -> anyhow::Result<PathBuf> {
+        let mut shared = self.lock();
+        let full = self.claim(&mut shared, rel)?;
+        drop(shared);
+        fs::rename(from, &full)
+            .with_context(|| format!("renaming {} to {}", from.display(), full.display()))?;
+        Ok(full)
+    }
+
     /// A subfolder (created if needed) whose files are recorded in this folder's manifest.
     ///
     /// # Errors

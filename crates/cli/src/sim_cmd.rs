@@ -1,6 +1,12 @@
 //! `absbench run | compare | paper`: closed-loop runs of scenario files, their traces, metrics, plots
 //! and the paper's tests.
+//!
+//! Exit codes: 0 done; 1 a warning under `--strict` (an implausible value, a run without
+//! standstill, a poor estimate, a controller fault); 2 bad input or setup, or a run that failed
+//! (file, line and reason named); 130 / 143 interrupted by SIGINT / SIGTERM, after the data are
+//! written.
 
+mod exec;
 mod figures;
 mod plot;
 mod report;
@@ -10,21 +16,60 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use absbench_control::ControllerKind;
-use absbench_sim::metrics::{self, Summary};
-use absbench_sim::{RunError, Scenario, Trace};
+use absbench_sim::Scenario;
+use absbench_sim::metrics::Summary;
+use absbench_sim::sink::TraceFormat;
 use anyhow::{Context, bail};
-use clap::{Args, Subcommand};
+use clap::{Args, Subcommand, ValueEnum};
 use rayon::prelude::*;
+
+pub(crate) use exec::{Outcome, RunOptions, Status, simulate};
+
+use crate::output::OutputDir;
+use crate::signals;
 
 /// Simulation subcommands.
 #[derive(Debug, Subcommand)]
 pub enum SimCommand {
     /// Runs the paper's tests (Figs. 13–16) and writes their figures and a report (start here).
     Paper(PaperArgs),
-    /// Runs one scenario: writes trace.csv, summary.json and plots (PNG, SVG), prints a summary table.
+    /// Runs one scenario: writes the trace, summary.json and plots (PNG, SVG), prints a summary table.
     Run(RunArgs),
     /// Runs several controllers on the same scenario: one table and overlay plots.
     Compare(CompareArgs),
+}
+
+/// The trace file's format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    /// `trace.csv`, 9 significant digits.
+    Csv,
+    /// `trace.parquet`, full precision, in columns (pandas, polars, MATLAB read it directly).
+    Parquet,
+}
+
+impl From<FormatArg> for TraceFormat {
+    fn from(f: FormatArg) -> Self {
+        match f {
+            FormatArg::Csv => TraceFormat::Csv,
+            FormatArg::Parquet => TraceFormat::Parquet,
+        }
+    }
+}
+
+/// Options every simulation command shares.
+#[derive(Debug, Args)]
+pub struct CommonArgs {
+    /// Trace format.
+    #[arg(long, value_enum, default_value = "csv")]
+    pub format: FormatArg,
+    /// Exit with code 1 when there is a warning (an implausible value, no standstill, a poor
+    /// estimate, a controller fault).
+    #[arg(long)]
+    pub strict: bool,
+    /// Write into an output folder that absbench did not write (its files may be overwritten).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `absbench run`.
@@ -41,6 +86,8 @@ pub struct RunArgs {
     /// Skip the plots (and the run of the simplified model they show beside the bench).
     #[arg(long)]
     pub no_plots: bool,
+    #[command(flatten)]
+    pub common: CommonArgs,
 }
 
 /// `absbench compare`.
@@ -54,6 +101,8 @@ pub struct CompareArgs {
     /// Output folder (default: out/NAME-compare, NAME being the scenario's name).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub common: CommonArgs,
 }
 
 /// `absbench paper`.
@@ -66,10 +115,13 @@ pub struct PaperArgs {
     /// source tree).
     #[arg(long)]
     pub scenarios: Option<PathBuf>,
+    #[command(flatten)]
+    pub common: CommonArgs,
 }
 
 /// Runs one simulation subcommand.
 pub fn run(cmd: SimCommand) -> anyhow::Result<ExitCode> {
+    signals::install()?;
     match cmd {
         SimCommand::Run(a) => cmd_run(&a),
         SimCommand::Compare(a) => cmd_compare(&a),
@@ -120,50 +172,61 @@ fn folder_name(name: &str) -> String {
     }
 }
 
-fn create_dir(dir: &Path) -> anyhow::Result<()> {
-    fs::create_dir_all(dir).with_context(|| format!("creating output folder {}", dir.display()))
+/// Prepares an output folder for `command`, clearing what absbench wrote there before, so that
+/// two runs never mix.
+fn prepare_out(path: &Path, command: &str, force: bool) -> anyhow::Result<OutputDir> {
+    let dir = OutputDir::prepare(path, command, force)?;
+    dir.clear_owned()?;
+    Ok(dir)
 }
 
-/// A finished (or partial) run with its metrics.
-pub(crate) struct Outcome {
-    pub scenario: Scenario,
-    pub trace: Trace,
-    pub summary: Summary,
-    pub error: Option<String>,
+/// Renders a figure with `f` (which writes `STEM.png` and `STEM.svg`) and moves both into place
+/// as `NAME.png` and `NAME.svg`.
+fn figure(
+    dir: &OutputDir,
+    name: &str,
+    f: impl FnOnce(&Path) -> anyhow::Result<[PathBuf; 2]>,
+) -> anyhow::Result<[PathBuf; 2]> {
+    let stem = dir.render_stem(name);
+    let [png, svg] = f(&stem)?;
+    Ok([
+        dir.adopt(&png, Path::new(&format!("{name}.png")))?,
+        dir.adopt(&svg, Path::new(&format!("{name}.svg")))?,
+    ])
 }
 
-/// Runs a scenario and computes its metrics; a failed run keeps its partial trace.
-pub(crate) fn simulate(scenario: &Scenario) -> Outcome {
-    let (trace, error) = match absbench_sim::run(scenario) {
-        Ok(r) => (r.trace, None),
-        Err(RunError { trace, error }) => (trace, Some(error.to_string())),
-    };
-    let summary = metrics::summarize(
-        &trace,
-        &scenario.metrics_config(),
-        &scenario.name,
-        scenario.controller_kind().name(),
-    );
-    Outcome {
-        scenario: scenario.clone(),
-        trace,
-        summary,
-        error,
+/// The exit code after the runs: 130/143 if a signal stopped them, else 2 if a run failed, else 1
+/// if `strict` and there is a warning, else 0. Prints the failures and warnings.
+fn finish(outcomes: &[&Outcome], strict: bool, what: &str) -> anyhow::Result<ExitCode> {
+    for o in outcomes {
+        for w in &o.warnings {
+            warn(&format!("{} ({}): {w}", o.scenario.name, o.summary.controller));
+        }
     }
-}
-
-/// Writes trace.csv and summary.json into `dir`.
-pub(crate) fn write_outputs(dir: &Path, o: &Outcome) -> anyhow::Result<()> {
-    create_dir(dir)?;
-    let csv = dir.join("trace.csv");
-    let f = fs::File::create(&csv).with_context(|| format!("creating {}", csv.display()))?;
-    o.trace
-        .write_csv(f)
-        .with_context(|| format!("writing {}", csv.display()))?;
-    let json = dir.join("summary.json");
-    let text = serde_json::to_string_pretty(&o.summary).context("serialising the summary")?;
-    fs::write(&json, text + "\n").with_context(|| format!("writing {}", json.display()))?;
-    Ok(())
+    if let Some(code) = signals::exit_code() {
+        eprintln!("interrupted: the runs so far are written to {what}");
+        return Ok(ExitCode::from(code));
+    }
+    let failed: Vec<String> = outcomes
+        .iter()
+        .filter_map(|o| {
+            o.error.as_ref().map(|e| {
+                format!(
+                    "{} ({}): run failed: {e}",
+                    o.scenario.path.display(),
+                    o.summary.controller
+                )
+            })
+        })
+        .collect();
+    if !failed.is_empty() {
+        bail!("{} (partial results written to {what})", failed.join("; "));
+    }
+    if strict && outcomes.iter().any(|o| !o.warnings.is_empty()) {
+        eprintln!("--strict: there were warnings");
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn opt(v: Option<f64>, digits: usize) -> String {
@@ -229,25 +292,26 @@ fn cmd_run(a: &RunArgs) -> anyhow::Result<ExitCode> {
         .out
         .clone()
         .unwrap_or_else(|| Path::new("out").join(folder_name(&scenario.name)));
-    let o = simulate(&scenario);
-    write_outputs(&out, &o)?;
-    if let Some(e) = &o.error {
-        bail!(
-            "{}: run failed: {e} (partial results written to {})",
-            scenario.path.display(),
-            out.display()
-        );
-    }
-    if !a.no_plots {
+    let dir = prepare_out(&out, "run", a.common.force)?;
+    let opts = RunOptions {
+        format: a.common.format.into(),
+        progress: true,
+    };
+    let o = simulate(&scenario, Some(&dir), opts)?;
+    let mut sim = None;
+    if !a.no_plots && o.status == Status::Completed {
         // The paper's figures set the bench ("real") beside the simplified model ("simulated": ideal
         // brake and sensors) run with the same controller.
-        let sim = simulate(&scenario.simplified());
-        write_outputs(&out.join("simulated"), &sim)?;
-        figures::run_figure(&out.join("figure"), &o, Some(&sim))?;
+        let sdir = dir.subdir(Path::new("simulated"))?;
+        let s = simulate(&scenario.simplified(), Some(&sdir), RunOptions { progress: false, ..opts })?;
+        figure(&dir, "figure", |stem| figures::run_figure(stem, &o, Some(&s)))?;
+        sim = Some(s);
     }
     say(&summary_table(&o.summary));
     say(&format!("wrote {}\n", out.display()));
-    Ok(ExitCode::SUCCESS)
+    let mut all = vec![&o];
+    all.extend(sim.as_ref());
+    finish(&all, a.common.strict, &out.display().to_string())
 }
 
 fn cmd_compare(a: &CompareArgs) -> anyhow::Result<ExitCode> {
@@ -265,40 +329,29 @@ fn cmd_compare(a: &CompareArgs) -> anyhow::Result<ExitCode> {
     let out = a.out.clone().unwrap_or_else(|| {
         Path::new("out").join(format!("{}-compare", folder_name(&scenario.name)))
     });
-    create_dir(&out)?;
+    let dir = prepare_out(&out, "compare", a.common.force)?;
+    let opts = RunOptions {
+        format: a.common.format.into(),
+        progress: false,
+    };
     let outcomes: Vec<Outcome> = kinds
         .par_iter()
-        .map(|&k| simulate(&scenario.with_controller(k)))
-        .collect();
-    for o in &outcomes {
-        write_outputs(&out.join(o.scenario.controller_kind().name()), o)?;
-    }
+        .map(|&k| {
+            let sub = dir.subdir(Path::new(k.name()))?;
+            simulate(&scenario.with_controller(k), Some(&sub), opts)
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let table = report::comparison(&outcomes);
-    fs::write(out.join("comparison.md"), &table.markdown)
-        .with_context(|| format!("writing {}", out.join("comparison.md").display()))?;
-    fs::write(out.join("comparison.csv"), &table.csv)
-        .with_context(|| format!("writing {}", out.join("comparison.csv").display()))?;
+    dir.write_atomic(Path::new("comparison.md"), table.markdown.as_bytes())?;
+    dir.write_atomic(Path::new("comparison.csv"), table.csv.as_bytes())?;
     let summaries: Vec<&Summary> = outcomes.iter().map(|o| &o.summary).collect();
-    fs::write(
-        out.join("comparison.json"),
-        serde_json::to_string_pretty(&summaries)? + "\n",
-    )
-    .with_context(|| format!("writing {}", out.join("comparison.json").display()))?;
-    figures::overlay_figure(&out.join("overlay"), &outcomes)?;
+    let json = serde_json::to_string_pretty(&summaries)? + "\n";
+    dir.write_atomic(Path::new("comparison.json"), json.as_bytes())?;
+    figure(&dir, "overlay", |stem| figures::overlay_figure(stem, &outcomes))?;
     say(&table.text);
-    for o in &outcomes {
-        if let Some(e) = &o.error {
-            warn(&format!(
-                "{} failed: {e} (partial results kept)",
-                o.summary.controller
-            ));
-        }
-    }
     say(&format!("wrote {}\n", out.display()));
-    if outcomes.iter().any(|o| o.error.is_some()) {
-        bail!("{}: at least one run failed", scenario.path.display());
-    }
-    Ok(ExitCode::SUCCESS)
+    let all: Vec<&Outcome> = outcomes.iter().collect();
+    finish(&all, a.common.strict, &out.display().to_string())
 }
 
 fn paper_dir(a: &PaperArgs) -> PathBuf {
@@ -327,31 +380,40 @@ fn cmd_paper(a: &PaperArgs) -> anyhow::Result<ExitCode> {
         .iter()
         .map(|f| Scenario::from_path(f).map_err(anyhow::Error::from))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    create_dir(&a.out)?;
+    let out = prepare_out(&a.out, "paper", a.common.force)?;
+    let opts = RunOptions {
+        format: a.common.format.into(),
+        progress: false,
+    };
+    let stem_of = |s: &Scenario| {
+        s.path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| s.name.clone())
+    };
     // Each test twice: the "real" bench and the "simulated" simplified model, same controller.
     // And every controller on the same bench, for a comparison against the oracle.
     let runs: Vec<(Outcome, Outcome, Vec<Summary>)> = scenarios
         .par_iter()
-        .map(|s| {
+        .map(|s| -> anyhow::Result<_> {
+            let test = out.subdir(Path::new(&stem_of(s)))?;
+            let sim_dir = test.subdir(Path::new("simulated"))?;
             let others = ControllerKind::ALL
                 .iter()
-                .map(|&k| simulate(&s.with_controller(k)).summary)
-                .collect();
-            (simulate(s), simulate(&s.simplified()), others)
+                .map(|&k| simulate(&s.with_controller(k), None, opts).map(|o| o.summary))
+                .collect::<anyhow::Result<Vec<_>>>()?;
+            Ok((
+                simulate(s, Some(&test), opts)?,
+                simulate(&s.simplified(), Some(&sim_dir), opts)?,
+                others,
+            ))
         })
-        .collect();
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let mut tests = Vec::with_capacity(runs.len());
     for (real, sim, controllers) in runs {
-        let stem = real
-            .scenario
-            .path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| real.scenario.name.clone());
-        let dir = a.out.join(&stem);
-        write_outputs(&dir, &real)?;
-        write_outputs(&dir.join("simulated"), &sim)?;
-        let plots = figures::run_figure(&dir.join("figure"), &real, Some(&sim))?;
+        let stem = stem_of(&real.scenario);
+        let test = out.subdir(Path::new(&stem))?;
+        let plots = figure(&test, "figure", |st| figures::run_figure(st, &real, Some(&sim)))?;
         tests.push(report::PaperTest {
             stem,
             real,
@@ -362,22 +424,14 @@ fn cmd_paper(a: &PaperArgs) -> anyhow::Result<ExitCode> {
         });
     }
     let rep = report::paper_report(&tests);
-    let md = a.out.join("report.md");
-    fs::write(&md, &rep.markdown).with_context(|| format!("writing {}", md.display()))?;
-    let html = a.out.join("report.html");
-    fs::write(&html, &rep.html).with_context(|| format!("writing {}", html.display()))?;
+    out.write_atomic(Path::new("report.md"), rep.markdown.as_bytes())?;
+    out.write_atomic(Path::new("report.html"), rep.html.as_bytes())?;
     say(&rep.text);
-    for t in &tests {
-        if let Some(e) = &t.real.error {
-            warn(&format!(
-                "{}: run failed: {e} (partial results kept)",
-                t.stem
-            ));
-        }
-    }
-    say(&format!("wrote {} and {}\n", md.display(), html.display()));
-    if tests.iter().any(|t| t.real.error.is_some()) {
-        bail!("at least one of the paper's runs failed");
-    }
-    Ok(ExitCode::SUCCESS)
+    say(&format!(
+        "wrote {} and {}\n",
+        a.out.join("report.md").display(),
+        a.out.join("report.html").display()
+    ));
+    let all: Vec<&Outcome> = tests.iter().flat_map(|t| [&t.real, &t.simulated]).collect();
+    finish(&all, a.common.strict, &a.out.display().to_string())
 }

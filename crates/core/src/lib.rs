@@ -88,6 +88,16 @@ pub mod fault {
     pub const ESTIMATE_RESET: u32 = 1 << 4;
     /// A measurement was finite but physically implausible (e.g. a jump no wheel can make).
     pub const IMPLAUSIBLE: u32 = 1 << 5;
+
+    /// Every flag with its name, as messages and reports print it.
+    pub const ALL: &[(u32, &str)] = &[
+        (WHEEL_SPEED_INVALID, "wheel-speed-invalid"),
+        (PRESSURE_INVALID, "pressure-invalid"),
+        (DEMAND_INVALID, "demand-invalid"),
+        (DT_INVALID, "dt-invalid"),
+        (ESTIMATE_RESET, "estimate-reset"),
+        (IMPLAUSIBLE, "implausible"),
+    ];
 }
 
 /// A controller's internal signals at one control instant, for traces and metrics (the paper's Table II

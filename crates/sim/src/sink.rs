@@ -107,6 +107,20 @@ impl TraceFormat {
     }
 }
 
+impl<T: TraceSink + ?Sized> TraceSink for &mut T {
+    fn write_rows(&mut self, columns: &[&[f64]]) -> io::Result<()> {
+        (**self).write_rows(columns)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        (**self).flush()
+    }
+
+    fn finish(&mut self) -> io::Result<()> {
+        (**self).finish()
+    }
+}
+
 /// A sink of the given format writing into `w`, for callers that pick the format at run time.
 ///
 /// # Errors

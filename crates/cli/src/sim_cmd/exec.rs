@@ -1,0 +1,305 @@
+//! One run on disk: `summary.json` written as `running` first, the trace streamed to
+//! `trace.csv.partial` (or `.parquet`) as the run goes and renamed when it ends, then the final
+//! summary with its `status`. Every way a run can end leaves a readable trace and a summary that
+//! says how it ended, except a kill that gives no chance to write (`SIGKILL`, a power cut): then
+//! `summary.json` still says `running` and the `.partial` file holds every flushed row (CSV).
+
+use std::path::Path;
+
+use absbench_core::fault;
+use absbench_sim::metrics::{self, Summary};
+use absbench_sim::runner::CHUNK_ROWS;
+use absbench_sim::sink::{CsvSink, ParquetSink, TraceFormat, trace_channel_names};
+use absbench_sim::{
+    Channel, RunControl, RunPlan, Runner, Scenario, SimError, Tee, Trace, TraceSink,
+};
+use serde::Serialize;
+
+use crate::output::{OutputDir, StreamingFile};
+use crate::signals;
+
+/// How a run ended (`status` in `summary.json`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub(crate) enum Status {
+    /// Still going (written first, so that an abort shows).
+    Running,
+    /// Ran to its end time or standstill.
+    Completed,
+    /// Stopped by an error (a non-finite value, the disk); `reason` says which.
+    Failed,
+    /// Stopped by SIGINT or SIGTERM.
+    Interrupted,
+}
+
+/// A finished (or partial) run with its metrics.
+pub(crate) struct Outcome {
+    pub scenario: Scenario,
+    pub trace: Trace,
+    pub summary: Summary,
+    /// Why the run did not complete, if it did not.
+    pub error: Option<String>,
+    pub status: Status,
+    /// Simulated time the run ended at when it did not complete, s.
+    pub at_s: Option<f64>,
+    /// The scenario's warnings and the run's own (no standstill, a poor estimate, faults).
+    pub warnings: Vec<String>,
+}
+
+/// What goes into `summary.json`: the status, then the metrics.
+#[derive(Serialize)]
+struct SummaryFile<'a> {
+    status: Status,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    reason: Option<&'a str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    at_s: Option<f64>,
+    warnings: &'a [String],
+    /// The metrics (of the rows so far; of no rows while `running`).
+    #[serde(flatten)]
+    metrics: &'a Summary,
+}
+
+/// Options of a run on disk.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RunOptions {
+    pub format: TraceFormat,
+    /// Show a progress bar on the terminal (single runs only).
+    pub progress: bool,
+}
+
+/// A trace file being streamed, in either format.
+enum FileSink {
+    Csv(CsvSink<StreamingFile>),
+    Parquet(ParquetSink<StreamingFile>),
+}
+
+impl TraceSink for FileSink {
+    fn write_rows(&mut self, columns: &[&[f64]]) -> std::io::Result<()> {
+        match self {
+            Self::Csv(s) => s.write_rows(columns),
+            Self::Parquet(s) => s.write_rows(columns),
+        }
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        match self {
+            Self::Csv(s) => s.flush(),
+            Self::Parquet(s) => s.flush(),
+        }
+    }
+
+    fn finish(&mut self) -> std::io::Result<()> {
+        match self {
+            Self::Csv(s) => s.finish(),
+            Self::Parquet(s) => s.finish(),
+        }
+    }
+}
+
+impl FileSink {
+    fn open(dir: &OutputDir, format: TraceFormat) -> anyhow::Result<FileSink> {
+        let rel = format!("trace.{}", format.extension());
+        let file = dir.create_streaming(Path::new(&rel))?;
+        let names = trace_channel_names();
+        let path = file.partial_path().to_path_buf();
+        let ctx = |e: std::io::Error| anyhow::anyhow!("writing {}: {e}", path.display());
+        Ok(match format {
+            TraceFormat::Csv => FileSink::Csv(CsvSink::new(file, &names).map_err(ctx)?),
+            TraceFormat::Parquet => {
+                FileSink::Parquet(ParquetSink::new(file, &names).map_err(ctx)?)
+            }
+        })
+    }
+
+    /// Ends the file and renames it into place.
+    fn close(mut self) -> anyhow::Result<()> {
+        self.finish()?;
+        let file = match self {
+            Self::Csv(s) => s.into_inner()?,
+            Self::Parquet(s) => s.into_inner()?,
+        };
+        file.commit()?;
+        Ok(())
+    }
+}
+
+fn write_summary(dir: &OutputDir, o: &Outcome) -> anyhow::Result<()> {
+    let file = SummaryFile {
+        status: o.status,
+        reason: o.error.as_deref(),
+        at_s: o.at_s,
+        warnings: &o.warnings,
+        metrics: &o.summary,
+    };
+    let text = serde_json::to_string_pretty(&file)? + "\n";
+    dir.write_atomic(Path::new("summary.json"), text.as_bytes())?;
+    Ok(())
+}
+
+/// The names of the fault kinds in `bits`.
+pub(crate) fn fault_kinds(bits: u32) -> Vec<&'static str> {
+    fault::ALL
+        .iter()
+        .filter(|(bit, _)| bits & bit != 0)
+        .map(|(_, name)| *name)
+        .collect()
+}
+
+/// The run's own warnings: no standstill, a poor speed estimate, controller faults.
+fn run_warnings(scenario: &Scenario, trace: &Trace, summary: &Summary) -> Vec<String> {
+    let mut w = Vec::new();
+    if !summary.stopped {
+        w.push(format!(
+            "no standstill: the run ended at {:.2} s with the belt at {:.2} m/s",
+            summary.simulated_time_s, summary.final_speed_mps
+        ));
+    }
+    if let Some(e) = summary.belt_speed_estimate_rmse_mps
+        && e > 1.0
+    {
+        w.push(format!(
+            "the belt-speed estimate is off by {e:.2} m/s RMS (more than 1 m/s)"
+        ));
+    }
+    if summary.fault_time_s > 0.0 {
+        let bits = trace
+            .get(Channel::Fault)
+            .iter()
+            .fold(0u32, |acc, &f| if f.is_finite() { acc | f as u32 } else { acc });
+        let first = trace
+            .get(Channel::Fault)
+            .iter()
+            .zip(trace.get(Channel::Time))
+            .find(|(f, _)| **f != 0.0)
+            .map_or(0.0, |(_, t)| *t);
+        w.push(format!(
+            "controller faults for {:.3} s, first at {first:.3} s: {}",
+            summary.fault_time_s,
+            fault_kinds(bits).join(", ")
+        ));
+    }
+    let _ = scenario;
+    w
+}
+
+/// Runs `scenario`, streaming its trace and summary into `dir` when given (else in memory only).
+///
+/// # Errors
+///
+/// Only when nothing can be written into `dir` at all (the summary itself); a run that fails or
+/// is interrupted is an [`Outcome`] whose status says so.
+pub(crate) fn simulate(
+    scenario: &Scenario,
+    dir: Option<&OutputDir>,
+    opts: RunOptions,
+) -> anyhow::Result<Outcome> {
+    let mut o = Outcome {
+        scenario: scenario.clone(),
+        trace: Trace::default(),
+        summary: metrics::summarize(
+            &Trace::default(),
+            &scenario.metrics_config(),
+            &scenario.name,
+            scenario.controller_kind().name(),
+        ),
+        error: None,
+        status: Status::Running,
+        at_s: None,
+        warnings: scenario.warning_lines(),
+    };
+    if let Some(dir) = dir {
+        write_summary(dir, &o)?;
+    }
+    let mut file = match dir.map(|d| FileSink::open(d, opts.format)).transpose() {
+        Ok(f) => f,
+        Err(e) => {
+            o.status = Status::Failed;
+            o.error = Some(format!("{e:#}"));
+            if let Some(dir) = dir {
+                write_summary(dir, &o)?;
+            }
+            return Ok(o);
+        }
+    };
+    let result = run_into(scenario, &mut o.trace, file.as_mut(), opts);
+    let mut ended = match result {
+        Ok(()) => (Status::Completed, None, None),
+        Err(e) => {
+            let status = if matches!(e, SimError::Interrupted { .. }) {
+                Status::Interrupted
+            } else {
+                Status::Failed
+            };
+            (status, Some(e.to_string()), e.at_s())
+        }
+    };
+    if let Some(f) = file.take()
+        && let Err(e) = f.close()
+        && ended.0 != Status::Failed
+    {
+        ended = (
+            Status::Failed,
+            Some(format!("{e:#}")),
+            Some(scenario_time(&o.trace)),
+        );
+    }
+    (o.status, o.error, o.at_s) = ended;
+    o.summary = metrics::summarize(
+        &o.trace,
+        &scenario.metrics_config(),
+        &scenario.name,
+        scenario.controller_kind().name(),
+    );
+    o.warnings
+        .extend(run_warnings(scenario, &o.trace, &o.summary));
+    if let Some(dir) = dir {
+        write_summary(dir, &o)?;
+    }
+    Ok(o)
+}
+
+fn scenario_time(trace: &Trace) -> f64 {
+    trace.get(Channel::Time).last().copied().unwrap_or(0.0)
+}
+
+/// Builds and runs, handing the rows to the in-memory trace and, when given, the file.
+fn run_into(
+    scenario: &Scenario,
+    trace: &mut Trace,
+    file: Option<&mut FileSink>,
+    opts: RunOptions,
+) -> Result<(), SimError> {
+    let plan = RunPlan::new(scenario)?;
+    let mut runner = Runner::new(&plan)?;
+    let mut chunk = Trace::with_capacity(CHUNK_ROWS);
+    let bar = progress_bar(scenario, opts.progress);
+    let mut progress = |t_s: f64| bar.set_position((t_s * 1000.0) as u64);
+    let mut control = RunControl {
+        stop: Some(signals::stop_flag()),
+        progress: Some(&mut progress),
+    };
+    let result = match file {
+        Some(f) => runner.run_streaming(&mut chunk, &mut Tee(f, &mut *trace), &mut control),
+        None => runner.run_streaming(&mut chunk, trace, &mut control),
+    };
+    bar.finish_and_clear();
+    result.map(|_| ())
+}
+
+fn progress_bar(scenario: &Scenario, show: bool) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some((scenario.duration_s * 1000.0) as u64),
+        indicatif::ProgressDrawTarget::stderr_with_hz(4),
+    );
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{spinner} {msg} [{bar:30}] {pos}/{len} ms simulated, {elapsed} ({eta} left at most)",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(scenario.name.clone());
+    bar
+}
