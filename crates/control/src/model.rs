@@ -1,6 +1,6 @@
 //! The controller's knowledge of the bench (the paper's Table V).
 
-use absbench_core::units::{BAR_TO_PA, G_MPS2};
+use absbench_core::nominal;
 
 use crate::error::{ControlError, check_positive};
 
@@ -33,16 +33,14 @@ pub struct BenchModel {
 
 impl Default for BenchModel {
     fn default() -> Self {
-        let normal_load_n = 3200.0;
-        let drum_radius_m = 0.25;
         Self {
-            normal_load_n,
-            rolling_radius_m: 0.28,
-            wheel_inertia_kg_m2: 1.2,
-            brake_gain_nm_per_pa: 15.0 / BAR_TO_PA,
-            drum_radius_m,
-            belt_inertia_kg_m2: normal_load_n / G_MPS2 * drum_radius_m * drum_radius_m,
-            max_pressure_pa: 100.0 * BAR_TO_PA,
+            normal_load_n: nominal::NORMAL_LOAD_N,
+            rolling_radius_m: nominal::ROLLING_RADIUS_M,
+            wheel_inertia_kg_m2: nominal::WHEEL_INERTIA_KG_M2,
+            brake_gain_nm_per_pa: nominal::BRAKE_GAIN_NM_PER_PA,
+            drum_radius_m: nominal::DRUM_RADIUS_M,
+            belt_inertia_kg_m2: nominal::BELT_INERTIA_KG_M2,
+            max_pressure_pa: nominal::MAX_PRESSURE_PA,
         }
     }
 }
@@ -91,6 +89,7 @@ impl BenchModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use absbench_core::units::BAR_TO_PA;
 
     #[test]
     fn default_is_model_md() {

@@ -26,6 +26,7 @@
 //! ```
 
 pub mod conventions;
+pub mod nominal;
 pub mod units;
 
 /// What a controller may see at one control instant: sensor readings only, never the true state.

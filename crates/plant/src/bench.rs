@@ -3,11 +3,13 @@
 use crate::brake::{Actuator, BrakeModel};
 use crate::error::PlantError;
 use crate::friction::Road;
+use crate::limits::bounds;
 use crate::params::{BenchParams, Integrator};
 use crate::schedule::Schedule;
 use crate::sensors::{SensorParams, Sensors};
 use crate::surface::{SurfacePoint, SurfaceSchedule};
 use absbench_core::conventions::{SLIP_SPEED_FLOOR_MPS, slip};
+use absbench_core::nominal;
 use absbench_core::{Measurement, Truth};
 
 /// Below this belt speed a run is over whatever `stop_speed_mps` says, m/s: under the slip guard
@@ -20,9 +22,16 @@ const RK4_STABLE_LAMBDA_H: f64 = 2.5;
 /// Upper bound on RK4 sub-steps per plant step.
 const RK4_MAX_SUBSTEPS: f64 = 256.0;
 
+/// `max(x, 0)` that keeps a NaN a NaN (`f64::max` would turn it into 0 and hide it).
+#[inline]
+pub(crate) fn at_least_zero(x: f64) -> f64 {
+    if x < 0.0 { 0.0 } else { x }
+}
+
 /// Everything needed to build a [`Bench`]: parameters, brake, surface, Table I schedules, sensors.
 ///
-/// `Default`: MODEL.md parameters, hydraulic brake, dry asphalt (Burckhardt), constant 3200 N load,
+/// `Default`: the nominal parameters ([`absbench_core::nominal`]), hydraulic brake, dry asphalt
+/// (Burckhardt), constant 3200 N load,
 /// pad factor 1, realistic sensors, initial belt speed 27.2 m/s.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchConfig {
@@ -39,7 +48,8 @@ pub struct BenchConfig {
     pub pad_friction: Schedule,
     /// Sensors.
     pub sensors: SensorParams,
-    /// Initial belt speed v0, m/s; the wheel starts rolling freely at ω0 = v0/re. Default 27.2.
+    /// Initial belt speed v0, m/s, in `[0, params.limits.max_belt_speed_mps]`; the wheel starts
+    /// rolling freely at ω0 = v0/re. Default 27.2.
     pub initial_speed_mps: f64,
 }
 
@@ -65,7 +75,7 @@ impl BenchConfig {
             normal_load: Schedule::constant(params.normal_load_n),
             pad_friction: Schedule::constant(1.0),
             sensors: SensorParams::default(),
-            initial_speed_mps: 27.2,
+            initial_speed_mps: nominal::INITIAL_SPEED_MPS,
         }
     }
 
@@ -73,30 +83,31 @@ impl BenchConfig {
     ///
     /// # Errors
     ///
-    /// [`PlantError::InvalidParam`] naming the field and value, from [`BenchParams::validate`],
-    /// [`crate::HydraulicParams::validate`], [`SensorParams::validate`],
-    /// [`SurfaceSchedule::validate`] (curve coefficients), the load (must lie in
-    /// [0, 1e6] N) and pad-friction (in [0, 10]) schedules, and the initial speed (finite, in [0, 200]
-    /// m/s).
+    /// [`PlantError::InvalidParam`] or [`PlantError::OutOfRange`] naming the field, the value and the
+    /// range, from [`BenchParams::validate`], [`crate::HydraulicParams::validate_for_step`],
+    /// [`SensorParams::validate`], [`SurfaceSchedule::validate`] (curve coefficients and µ ≤ 3), the
+    /// load schedule (within `params.limits.normal_load_n`, default [0, 10 000] N), the pad-friction
+    /// schedule (in [0, 10]) and the initial speed (within the belt speed range
+    /// `[0, params.limits.max_belt_speed_mps]`, default 200 km/h).
     pub fn validate(&self) -> Result<(), PlantError> {
         self.params.validate()?;
         if let BrakeModel::Hydraulic(h) = &self.brake {
-            h.validate()?;
+            h.validate_for_step(self.params.dt_s)?;
         }
         self.sensors.validate()?;
         self.surface.validate()?;
-        self.normal_load.validate_range("normal_load_n", 0.0, 1e6)?;
-        self.pad_friction
-            .validate_range("pad_friction", 0.0, 10.0)?;
-        let v0 = self.initial_speed_mps;
-        if !(v0.is_finite() && (0.0..=200.0).contains(&v0)) {
-            return Err(PlantError::param(
-                "initial_speed_mps",
-                v0,
-                "must be finite and in [0, 200] m/s",
-            ));
-        }
-        Ok(())
+        let limits = &self.params.limits;
+        let load = limits.normal_load_n;
+        self.normal_load
+            .validate_range("normal_load_n", load.min, load.max)?;
+        self.pad_friction.validate_range(
+            "pad_friction",
+            bounds::PAD_FRICTION.min,
+            bounds::PAD_FRICTION.max,
+        )?;
+        limits
+            .check_belt_speed_mps(self.initial_speed_mps)
+            .map_err(|e| PlantError::limit("initial_speed_mps", e))
     }
 }
 
@@ -108,6 +119,35 @@ pub enum StepOutcome {
     /// The belt speed is at or below `stop_speed_mps` (or [`STANDSTILL_MPS`]): the run is over.
     /// Stepping further is allowed; the bench stays at rest under braking.
     Stopped,
+    /// A state quantity went non-finite (NaN or ±∞) in this step or an earlier one; see
+    /// [`Bench::non_finite`] for which one and when. Sticky: every later step reports it too. The
+    /// state keeps the non-finite values (they are never clipped to 0), and the run should end
+    /// with an error.
+    NonFinite,
+}
+
+/// The first state quantity that went non-finite during a run, and when ([`Bench::non_finite`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NonFinite {
+    /// The quantity, named like the [`BenchState`] field: `belt_speed_mps`, `wheel_omega_rad_s`,
+    /// `slip`, `mu`, `mu_slope` (dµ/ds, used by the integrator) or `tire_force_n`.
+    pub quantity: &'static str,
+    /// Simulated time of the state that holds it, s.
+    pub t_s: f64,
+    /// The value (NaN, `inf` or `-inf`).
+    pub value: f64,
+}
+
+impl std::fmt::Display for NonFinite {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "`{}` went non-finite ({}) at t = {} s",
+            self.quantity,
+            self.value,
+            crate::fmt::fmt_num(self.t_s)
+        )
+    }
 }
 
 /// The bench's true state after a step, for traces and metrics. Controllers never see it.
@@ -176,6 +216,8 @@ pub struct Bench {
     /// Whether load, pad friction or surface change over the run (otherwise their values are set
     /// once at construction and the step skips their look-ups).
     time_varying: bool,
+    /// The first quantity that went non-finite (sticky; `None` while everything is finite).
+    non_finite: Option<NonFinite>,
 }
 
 impl Bench {
@@ -217,10 +259,12 @@ impl Bench {
             time_varying: !(config.normal_load.is_constant()
                 && config.pad_friction.is_constant()
                 && config.surface.segments().len() == 1),
+            non_finite: None,
             cfg: config,
         };
         bench.update_inputs(0.0);
         bench.update_derived(0.0);
+        bench.check_finite();
         bench
     }
 
@@ -252,6 +296,15 @@ impl Bench {
     #[must_use]
     pub fn state(&self) -> &BenchState {
         &self.state
+    }
+
+    /// The first state quantity that went non-finite, with its time and value; `None` while every
+    /// quantity is finite. Sticky: set by the [`Bench::step`] where it happens (then that step and
+    /// every later one return [`StepOutcome::NonFinite`]), cleared only by [`Bench::reset`].
+    /// Checked every step: belt and wheel speed, slip, µ, dµ/ds and the tire force.
+    #[must_use]
+    pub fn non_finite(&self) -> Option<NonFinite> {
+        self.non_finite
     }
 
     /// Whether the run is over: belt speed at or below `stop_speed_mps` or [`STANDSTILL_MPS`].
@@ -294,7 +347,12 @@ impl Bench {
     }
 
     /// Advances one plant step `dt_s` with the pressure command held over it. No allocation, no
-    /// panic; a NaN command counts as 0, the actuator clips the rest to [0, p_max].
+    /// panic; a NaN command counts as 0, the actuator clips the rest to [0, p_max] (the command is
+    /// the controller's output: the runner checks it).
+    ///
+    /// Returns [`StepOutcome::NonFinite`] once a state quantity has gone non-finite (see
+    /// [`Bench::non_finite`]), else [`StepOutcome::Stopped`] once the belt is at the stop speed,
+    /// else [`StepOutcome::Running`].
     pub fn step(&mut self, pressure_command_pa: f64) -> StepOutcome {
         let dt = self.cfg.params.dt_s;
         let pb = self.actuator.step(pressure_command_pa);
@@ -326,10 +384,53 @@ impl Bench {
         st.wheel_locked = w1 == 0.0 && v0 > 0.0;
         let t1 = self.tick as f64 * dt;
         self.update_derived(t1);
-        if self.is_stopped() {
+        self.check_finite();
+        if self.non_finite.is_some() {
+            StepOutcome::NonFinite
+        } else if self.is_stopped() {
             StepOutcome::Stopped
         } else {
             StepOutcome::Running
+        }
+    }
+
+    /// Sets the sticky non-finite flag if a state quantity is NaN or infinite and the flag is not
+    /// set yet (in the order they are computed: speeds, slip, µ, slope, force). Branch-light on
+    /// the finite path; no allocation.
+    #[inline]
+    fn check_finite(&mut self) {
+        let st = &self.state;
+        let all_finite = st.belt_speed_mps.is_finite()
+            & st.wheel_omega_rad_s.is_finite()
+            & st.slip.is_finite()
+            & st.mu.is_finite()
+            & self.mu_slope.is_finite()
+            & st.tire_force_n.is_finite();
+        if !all_finite && self.non_finite.is_none() {
+            self.non_finite = Some(self.first_non_finite());
+        }
+    }
+
+    /// Which quantity is non-finite (the first in the order of computation).
+    #[cold]
+    fn first_non_finite(&self) -> NonFinite {
+        let st = &self.state;
+        let candidates = [
+            ("belt_speed_mps", st.belt_speed_mps),
+            ("wheel_omega_rad_s", st.wheel_omega_rad_s),
+            ("slip", st.slip),
+            ("mu", st.mu),
+            ("mu_slope", self.mu_slope),
+            ("tire_force_n", st.tire_force_n),
+        ];
+        let (quantity, value) = candidates
+            .into_iter()
+            .find(|(_, v)| !v.is_finite())
+            .unwrap_or(("unknown", f64::NAN));
+        NonFinite {
+            quantity,
+            t_s: st.t_s,
+            value,
         }
     }
 
@@ -379,9 +480,9 @@ impl Bench {
             let f = (tire_torque - tb) / p.wheel_inertia_kg_m2;
             let k = fz * re * re * self.mu_slope
                 / (p.wheel_inertia_kg_m2 * v0.max(SLIP_SPEED_FLOOR_MPS));
-            (w0 + dt * f / (1.0 + dt * k.max(0.0))).max(0.0)
+            at_least_zero(w0 + dt * f / (1.0 + dt * at_least_zero(k)))
         };
-        let v1 = (v0 - dt * self.belt_gain_m_per_kg * fx).max(0.0);
+        let v1 = at_least_zero(v0 - dt * self.belt_gain_m_per_kg * fx);
         (v1, w1)
     }
 
@@ -394,8 +495,8 @@ impl Bench {
         let gain = self.belt_gain_m_per_kg;
         let surface = &self.cfg.surface;
         let deriv = |v: f64, w: f64| -> (f64, f64) {
-            let v = v.max(0.0);
-            let w = w.max(0.0);
+            let v = at_least_zero(v);
+            let w = at_least_zero(w);
             let (mu, _) = surface.mu_and_slope(at, slip(v, w, re));
             let fx = mu * fz;
             let dw = if w <= 0.0 && fx * re <= tb {
@@ -416,9 +517,91 @@ impl Bench {
             let (a2, b2) = deriv(v + 0.5 * h * a1, w + 0.5 * h * b1);
             let (a3, b3) = deriv(v + 0.5 * h * a2, w + 0.5 * h * b2);
             let (a4, b4) = deriv(v + h * a3, w + h * b3);
-            v = (v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)).max(0.0);
-            w = (w + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)).max(0.0);
+            v = at_least_zero(v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4));
+            w = at_least_zero(w + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4));
         }
         (v, w)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::friction::FrictionCurve;
+    use crate::surface::{SegmentStart, SurfaceSegment};
+
+    /// A bench on a surface whose second segment (from t = 0.05 s) has a NaN coefficient, built
+    /// without validation (which would refuse it): the way a curve that overflows behaves.
+    fn poisoned(integrator: Integrator) -> Bench {
+        let good = Road::DryAsphalt.burckhardt();
+        let bad = FrictionCurve::Burckhardt {
+            c1: 1.0,
+            c2: f64::NAN,
+            c3: 0.5,
+        };
+        let surface = SurfaceSchedule::prepare(vec![
+            SurfaceSegment::new(SegmentStart::Time(0.0), good, "dry"),
+            SurfaceSegment::new(SegmentStart::Time(0.05), bad, "bad"),
+        ]);
+        let mut config = BenchConfig::new(BenchParams::default(), surface);
+        config.params.integrator = integrator;
+        config.brake = BrakeModel::Ideal;
+        config.sensors = SensorParams::ideal();
+        assert!(config.validate().is_err());
+        Bench::build(config)
+    }
+
+    #[test]
+    fn a_nan_is_flagged_where_it_arises_not_reported_as_a_stop() {
+        for integrator in [Integrator::SemiImplicitEuler, Integrator::Rk4] {
+            let mut b = poisoned(integrator);
+            let mut outcome = StepOutcome::Running;
+            for _ in 0..1000 {
+                outcome = b.step(2.0e6);
+                if outcome != StepOutcome::Running {
+                    break;
+                }
+            }
+            assert_eq!(outcome, StepOutcome::NonFinite, "{integrator:?}");
+            let nf = b.non_finite().expect("flagged");
+            assert_eq!(nf.quantity, "mu");
+            assert!(nf.value.is_nan());
+            assert!((nf.t_s - 0.05).abs() < 1e-12, "{}", nf.t_s);
+            assert_eq!(b.tick(), 500);
+            assert_eq!(nf.to_string(), "`mu` went non-finite (NaN) at t = 0.05 s");
+            // Sticky, and the NaN is not laundered into a stopped belt.
+            assert_eq!(b.step(0.0), StepOutcome::NonFinite);
+            assert!(b.state().belt_speed_mps.is_nan(), "{integrator:?}");
+            assert!(!b.is_stopped());
+            assert_eq!(b.non_finite().unwrap().t_s, nf.t_s);
+            assert!(b.measure(0.0).belt_speed_mps.is_nan());
+            // Reset clears it.
+            b.reset();
+            assert_eq!(b.non_finite(), None);
+        }
+    }
+
+    #[test]
+    fn a_nan_at_construction_is_flagged_at_t_0() {
+        let mut config = BenchConfig::default();
+        config.surface = SurfaceSchedule::constant(FrictionCurve::Burckhardt {
+            c1: 1.0,
+            c2: f64::NAN,
+            c3: 0.5,
+        });
+        let mut b = Bench::build(config);
+        let nf = b.non_finite().expect("flagged at construction");
+        assert_eq!((nf.quantity, nf.t_s), ("mu", 0.0));
+        assert!(nf.value.is_nan());
+        assert_eq!(b.step(1e7), StepOutcome::NonFinite);
+    }
+
+    #[test]
+    fn at_least_zero_keeps_nan() {
+        assert_eq!(at_least_zero(-1.0), 0.0);
+        assert_eq!(at_least_zero(2.5), 2.5);
+        assert!(at_least_zero(f64::NAN).is_nan());
+        assert_eq!(at_least_zero(f64::NEG_INFINITY), 0.0);
+        assert_eq!(at_least_zero(f64::INFINITY), f64::INFINITY);
     }
 }

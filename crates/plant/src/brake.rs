@@ -1,9 +1,12 @@
 //! The hydraulic brake: proportional valve, lines and caliper (paper Section II, Fig. 4).
 
-use crate::error::{PlantError, non_negative, positive};
+use crate::error::{PlantError, in_range};
+use crate::fmt::fmt_num;
+use crate::limits::bounds;
+use absbench_core::nominal;
 
 /// Parameters of the proportional valve and hydraulics between the pressure command and the caliper.
-/// `Default` is MODEL.md §1 (10 ms dead time, 20 ms lag). The rate limits are a design choice (MODEL.md
+/// `Default` is the bench's nominal valve ([`absbench_core::nominal`]: 10 ms dead time, 20 ms lag). The rate limits are a design choice (MODEL.md
 /// gives none): 3000 bar/s up and 6000 bar/s down, so that with τ = 20 ms they bind only on steps
 /// larger than 60 bar (up) or 120 bar (down) and the MODEL.md lag dominates.
 ///
@@ -27,33 +30,73 @@ pub struct HydraulicParams {
 impl Default for HydraulicParams {
     fn default() -> Self {
         Self {
-            dead_time_s: 0.010,
-            time_constant_s: 0.020,
-            rise_rate_pa_per_s: 3.0e8,
-            fall_rate_pa_per_s: 6.0e8,
+            dead_time_s: nominal::VALVE_DEAD_TIME_S,
+            time_constant_s: nominal::VALVE_TIME_CONSTANT_S,
+            rise_rate_pa_per_s: nominal::VALVE_RISE_RATE_PA_PER_S,
+            fall_rate_pa_per_s: nominal::VALVE_FALL_RATE_PA_PER_S,
         }
     }
 }
 
 impl HydraulicParams {
-    /// Checks every field.
+    /// Checks every field against its physical range ([`crate::limits::bounds`]).
     ///
     /// # Errors
     ///
-    /// [`PlantError::InvalidParam`] (`hydraulic.<field>`): negative or non-finite times, dead time
-    /// above 1 s, rates that are not positive.
+    /// [`PlantError::OutOfRange`] (`hydraulic.<field>`) naming the value and the range: a dead time
+    /// outside [0, 1] s, a time constant outside [0, 1] s, rates outside [1e4, 1e12] Pa/s (NaN
+    /// never passes).
     pub fn validate(&self) -> Result<(), PlantError> {
-        non_negative("hydraulic.dead_time_s", self.dead_time_s)?;
-        if self.dead_time_s > 1.0 {
+        in_range(
+            "hydraulic.dead_time_s",
+            self.dead_time_s,
+            bounds::DEAD_TIME_S,
+            "s",
+        )?;
+        in_range(
+            "hydraulic.time_constant_s",
+            self.time_constant_s,
+            bounds::TIME_CONSTANT_S,
+            "s",
+        )?;
+        in_range(
+            "hydraulic.rise_rate_pa_per_s",
+            self.rise_rate_pa_per_s,
+            bounds::PRESSURE_RATE_PA_PER_S,
+            "Pa/s",
+        )?;
+        in_range(
+            "hydraulic.fall_rate_pa_per_s",
+            self.fall_rate_pa_per_s,
+            bounds::PRESSURE_RATE_PA_PER_S,
+            "Pa/s",
+        )
+    }
+
+    /// [`HydraulicParams::validate`], and that the dead-time buffer for the plant step `dt_s` is at
+    /// most [`bounds::MAX_DEAD_TIME_STEPS`] (1e6) samples, so that building the bench never makes a
+    /// huge allocation.
+    ///
+    /// # Errors
+    ///
+    /// As [`HydraulicParams::validate`]; [`PlantError::InvalidParam`] on `hydraulic.dead_time_s`
+    /// when `dead_time_s / dt_s` exceeds the limit or `dt_s` is not positive.
+    pub fn validate_for_step(&self, dt_s: f64) -> Result<(), PlantError> {
+        self.validate()?;
+        let steps = self.dead_time_s / dt_s;
+        if !(dt_s > 0.0 && steps <= bounds::MAX_DEAD_TIME_STEPS) {
             return Err(PlantError::param(
                 "hydraulic.dead_time_s",
                 self.dead_time_s,
-                "must be at most 1 s",
+                format!(
+                    "is {} plant steps of {} s; the dead-time buffer holds at most {} steps",
+                    fmt_num(steps),
+                    fmt_num(dt_s),
+                    fmt_num(bounds::MAX_DEAD_TIME_STEPS)
+                ),
             ));
         }
-        non_negative("hydraulic.time_constant_s", self.time_constant_s)?;
-        positive("hydraulic.rise_rate_pa_per_s", self.rise_rate_pa_per_s)?;
-        positive("hydraulic.fall_rate_pa_per_s", self.fall_rate_pa_per_s)
+        Ok(())
     }
 }
 

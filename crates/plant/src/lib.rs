@@ -36,17 +36,21 @@
 pub mod bench;
 pub mod brake;
 pub mod error;
+pub mod fmt;
 pub mod friction;
+pub mod limits;
 pub mod params;
 pub mod schedule;
 pub mod sensors;
 pub mod surface;
 
-pub use bench::{Bench, BenchConfig, BenchState, STANDSTILL_MPS, StepOutcome};
+pub use bench::{Bench, BenchConfig, BenchState, NonFinite, STANDSTILL_MPS, StepOutcome};
 pub use brake::{BrakeModel, HydraulicParams};
 pub use error::PlantError;
-pub use friction::{FrictionCurve, Road, TabulatedCurve};
+pub use fmt::{FmtNum, fmt_num};
+pub use friction::{FrictionCurve, MAX_MU, Road, TabulatedCurve};
+pub use limits::{BenchLimits, LimitError, Range};
 pub use params::{BenchParams, Integrator};
-pub use schedule::{Interpolation, Schedule};
+pub use schedule::{Interpolation, MAX_SCHEDULE_POINTS, Schedule};
 pub use sensors::SensorParams;
 pub use surface::{SegmentStart, SurfacePoint, SurfaceSchedule, SurfaceSegment};

@@ -1,6 +1,8 @@
 //! Bench parameters (MODEL.md §1, the reconstructed Table V).
 
-use crate::error::{PlantError, non_negative, positive};
+use crate::error::{PlantError, in_range, positive};
+use crate::limits::{BenchLimits, bounds};
+use absbench_core::nominal;
 use absbench_core::units::G_MPS2;
 
 /// The fixed-step integration method of the wheel and belt equations.
@@ -39,8 +41,9 @@ impl Integrator {
     }
 }
 
-/// Physical parameters of the tire test bench, SI units. `Default` is MODEL.md §1 (reconstructed:
-/// the paper's Table V was lost; these fit every constraint in its text).
+/// Physical parameters of the tire test bench, SI units. `Default` is the bench's nominal numbers,
+/// [`absbench_core::nominal`] (reconstructed: the paper's Table V was lost; these fit every
+/// constraint in its text), with the range table [`BenchLimits::default`].
 ///
 /// # Model
 ///
@@ -77,23 +80,26 @@ pub struct BenchParams {
     pub stop_speed_mps: f64,
     /// Integration method. Default [`Integrator::SemiImplicitEuler`].
     pub integrator: Integrator,
+    /// The bench's physical ranges (belt speed, load, pressure, time step, actuators). Default
+    /// [`BenchLimits::default`]; [`BenchParams::validate`] and [`crate::BenchConfig::validate`]
+    /// check the other parameters against it.
+    pub limits: BenchLimits,
 }
 
 impl Default for BenchParams {
     fn default() -> Self {
-        let normal_load_n = 3200.0;
-        let drum_radius_m = 0.25;
         Self {
-            normal_load_n,
-            rolling_radius_m: 0.28,
-            wheel_inertia_kg_m2: 1.2,
-            brake_gain_nm_per_pa: 15.0e-5,
-            max_pressure_pa: 100.0e5,
-            drum_radius_m,
-            belt_inertia_kg_m2: normal_load_n / G_MPS2 * drum_radius_m * drum_radius_m,
-            dt_s: 1.0e-4,
-            stop_speed_mps: 0.1,
+            normal_load_n: nominal::NORMAL_LOAD_N,
+            rolling_radius_m: nominal::ROLLING_RADIUS_M,
+            wheel_inertia_kg_m2: nominal::WHEEL_INERTIA_KG_M2,
+            brake_gain_nm_per_pa: nominal::BRAKE_GAIN_NM_PER_PA,
+            max_pressure_pa: nominal::MAX_PRESSURE_PA,
+            drum_radius_m: nominal::DRUM_RADIUS_M,
+            belt_inertia_kg_m2: nominal::BELT_INERTIA_KG_M2,
+            dt_s: nominal::PLANT_DT_S,
+            stop_speed_mps: nominal::STOP_SPEED_MPS,
             integrator: Integrator::SemiImplicitEuler,
+            limits: BenchLimits::default(),
         }
     }
 }
@@ -106,30 +112,62 @@ impl BenchParams {
         self.normal_load_n / G_MPS2 * self.drum_radius_m * self.drum_radius_m
     }
 
-    /// Checks every field.
+    /// Checks every field against its physical range.
     ///
     /// # Errors
     ///
-    /// [`PlantError::InvalidParam`] naming the first bad field and its value: non-positive or
-    /// non-finite load, radii, inertias, brake gain, maximum pressure; a step outside (0, 0.01] s; a
-    /// negative stop speed.
+    /// [`PlantError::InvalidParam`] or [`PlantError::OutOfRange`] naming the first bad field, its
+    /// value and the range: a malformed [`BenchLimits`] table; a nominal load that is not > 0 or
+    /// outside `limits.normal_load_n`; a maximum pressure that is not > 0 or outside
+    /// `limits.pressure_pa`; a step outside `limits.dt_s` (default [1e-6, 1e-2] s); radii, inertias,
+    /// brake gain and stop speed outside their fixed bounds ([`crate::limits::bounds`]).
     pub fn validate(&self) -> Result<(), PlantError> {
+        let l = &self.limits;
+        l.validate()?;
         positive("normal_load_n", self.normal_load_n)?;
-        positive("rolling_radius_m", self.rolling_radius_m)?;
-        positive("wheel_inertia_kg_m2", self.wheel_inertia_kg_m2)?;
-        positive("brake_gain_nm_per_pa", self.brake_gain_nm_per_pa)?;
+        l.check_normal_load_n(self.normal_load_n)
+            .map_err(|e| PlantError::limit("normal_load_n", e))?;
+        in_range(
+            "rolling_radius_m",
+            self.rolling_radius_m,
+            bounds::ROLLING_RADIUS_M,
+            "m",
+        )?;
+        in_range(
+            "wheel_inertia_kg_m2",
+            self.wheel_inertia_kg_m2,
+            bounds::WHEEL_INERTIA_KG_M2,
+            "kg·m²",
+        )?;
+        in_range(
+            "brake_gain_nm_per_pa",
+            self.brake_gain_nm_per_pa,
+            bounds::BRAKE_GAIN_NM_PER_PA,
+            "N·m/Pa",
+        )?;
         positive("max_pressure_pa", self.max_pressure_pa)?;
-        positive("drum_radius_m", self.drum_radius_m)?;
-        positive("belt_inertia_kg_m2", self.belt_inertia_kg_m2)?;
-        positive("dt_s", self.dt_s)?;
-        if self.dt_s > 0.01 {
-            return Err(PlantError::param(
-                "dt_s",
-                self.dt_s,
-                "must be at most 0.01 s (the control period)",
-            ));
-        }
-        non_negative("stop_speed_mps", self.stop_speed_mps)
+        l.check_pressure_pa(self.max_pressure_pa)
+            .map_err(|e| PlantError::limit("max_pressure_pa", e))?;
+        in_range(
+            "drum_radius_m",
+            self.drum_radius_m,
+            bounds::DRUM_RADIUS_M,
+            "m",
+        )?;
+        in_range(
+            "belt_inertia_kg_m2",
+            self.belt_inertia_kg_m2,
+            bounds::BELT_INERTIA_KG_M2,
+            "kg·m²",
+        )?;
+        l.check_dt_s(self.dt_s)
+            .map_err(|e| PlantError::limit("dt_s", e))?;
+        in_range(
+            "stop_speed_mps",
+            self.stop_speed_mps,
+            bounds::STOP_SPEED_MPS,
+            "m/s",
+        )
     }
 
     /// How many plant steps make one control period, checking that `dt_s` divides it.
@@ -147,7 +185,10 @@ impl BenchParams {
             return Err(PlantError::param(
                 "dt_s",
                 self.dt_s,
-                format!("does not divide the control period {control_period_s} s"),
+                format!(
+                    "does not divide the control period {} s",
+                    crate::fmt::fmt_num(control_period_s)
+                ),
             ));
         }
         Ok(n as u64)

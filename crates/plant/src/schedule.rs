@@ -1,6 +1,12 @@
 //! A test variable of the paper's Table I as a function of time.
 
 use crate::error::PlantError;
+use crate::fmt::fmt_num;
+
+/// The most points a [`Schedule`] may have: 100 000 (one point per 0.1 ms over a 10-s run; the
+/// look-up is a binary search, so the step's cost does not grow with it, but a larger file is
+/// almost certainly a mistake).
+pub const MAX_SCHEDULE_POINTS: usize = 100_000;
 
 /// How a [`Schedule`] goes from one point to the next.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -51,8 +57,8 @@ impl Schedule {
     ///
     /// # Errors
     ///
-    /// [`PlantError::Schedule`]: no points, a time or value that is not finite, times not strictly
-    /// increasing.
+    /// [`PlantError::Schedule`]: no points, more than [`MAX_SCHEDULE_POINTS`], a time or value that
+    /// is not finite, times not strictly increasing.
     pub fn steps(points: Vec<(f64, f64)>) -> Result<Self, PlantError> {
         Self::new(points, Interpolation::Steps)
     }
@@ -78,19 +84,33 @@ impl Schedule {
                 msg: "a schedule needs at least one point".into(),
             });
         }
+        if points.len() > MAX_SCHEDULE_POINTS {
+            return Err(PlantError::Schedule {
+                index: MAX_SCHEDULE_POINTS,
+                msg: format!(
+                    "a schedule takes at most {MAX_SCHEDULE_POINTS} points, found {}",
+                    points.len()
+                ),
+            });
+        }
         for (i, &(t, v)) in points.iter().enumerate() {
             if !t.is_finite() || !v.is_finite() {
                 return Err(PlantError::Schedule {
                     index: i,
-                    msg: format!("time {t} s and value {v} must be finite"),
+                    msg: format!(
+                        "time {} s and value {} must be finite",
+                        fmt_num(t),
+                        fmt_num(v)
+                    ),
                 });
             }
             if i > 0 && t <= points[i - 1].0 {
                 return Err(PlantError::Schedule {
                     index: i,
                     msg: format!(
-                        "times must be strictly increasing: {t} s follows {} s",
-                        points[i - 1].0
+                        "times must be strictly increasing: {} s follows {} s",
+                        fmt_num(t),
+                        fmt_num(points[i - 1].0)
                     ),
                 });
             }
@@ -166,9 +186,9 @@ impl Schedule {
         for (t, v) in self.points() {
             if !(min..=max).contains(&v) {
                 return Err(PlantError::param(
-                    format!("{field} (at t = {t} s)"),
+                    format!("{field} (at t = {} s)", fmt_num(t)),
                     v,
-                    format!("must lie in [{min}, {max}]"),
+                    format!("must lie in [{}, {}]", fmt_num(min), fmt_num(max)),
                 ));
             }
         }
@@ -219,5 +239,31 @@ mod tests {
             .validate_range("normal_load", 0.0, 1e5)
             .unwrap_err();
         assert!(e.to_string().contains("normal_load") && e.to_string().contains("-1"));
+    }
+
+    #[test]
+    fn bounds_the_number_of_points() {
+        let pts = |n: usize| (0..n).map(|i| (i as f64 * 1e-4, 1.0)).collect::<Vec<_>>();
+        assert!(Schedule::linear(pts(MAX_SCHEDULE_POINTS)).is_ok());
+        let e = Schedule::steps(pts(MAX_SCHEDULE_POINTS + 1))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "invalid schedule at point 100000: a schedule takes at most 100000 points, found 100001"
+        );
+    }
+
+    #[test]
+    fn messages_write_extreme_numbers_in_exponent_form() {
+        let e = Schedule::linear(vec![(0.0, 1.0), (1e300, f64::INFINITY)])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("time 1e300 s and value inf"), "{e}");
+        let e = Schedule::constant(1e-12)
+            .validate_range("pad_friction", 1e-3, 1e7)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("= 1e-12") && e.contains("[0.001, 1e7]"), "{e}");
     }
 }

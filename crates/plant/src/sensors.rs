@@ -197,7 +197,7 @@ impl Sensors {
     }
 
     /// The line-pressure reading: true pressure + offset + Gaussian noise, clipped at 0 (the sensor's
-    /// output saturates there); exact in ideal mode.
+    /// output saturates there; a NaN stays NaN); exact in ideal mode.
     pub(crate) fn pressure(&mut self, true_pa: f64) -> f64 {
         if self.p.ideal {
             return true_pa;
@@ -207,11 +207,13 @@ impl Sensors {
         } else {
             0.0
         };
-        (true_pa + self.p.pressure_offset_pa + self.p.pressure_noise_pa * z).max(0.0)
+        crate::bench::at_least_zero(
+            true_pa + self.p.pressure_offset_pa + self.p.pressure_noise_pa * z,
+        )
     }
 
-    /// The belt-speed ("real" speed) reading: true speed + Gaussian noise, clipped at 0; exact in ideal
-    /// mode.
+    /// The belt-speed ("real" speed) reading: true speed + Gaussian noise, clipped at 0 (a NaN stays
+    /// NaN); exact in ideal mode.
     pub(crate) fn belt_speed(&mut self, true_mps: f64) -> f64 {
         if self.p.ideal {
             return true_mps;
@@ -221,7 +223,7 @@ impl Sensors {
         } else {
             0.0
         };
-        (true_mps + self.p.belt_speed_noise_mps * z).max(0.0)
+        crate::bench::at_least_zero(true_mps + self.p.belt_speed_noise_mps * z)
     }
 }
 

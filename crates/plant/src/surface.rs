@@ -1,6 +1,7 @@
 //! Belt surfaces that change with time or with belt distance: µ jumps and ramps.
 
 use crate::error::PlantError;
+use crate::fmt::fmt_num;
 use crate::friction::{FrictionCurve, find_peak};
 
 /// Number of blend-weight intervals over which the peak of a ramp's blended curve is precomputed.
@@ -156,13 +157,17 @@ impl SurfaceSchedule {
                 ));
             }
             if !x.is_finite() || x < 0.0 {
-                return Err(err(i, seg, format!("start {x} must be finite and >= 0")));
+                return Err(err(
+                    i,
+                    seg,
+                    format!("start {} must be finite and >= 0", fmt_num(x)),
+                ));
             }
             if !seg.ramp.is_finite() || seg.ramp < 0.0 {
                 return Err(err(
                     i,
                     seg,
-                    format!("ramp {} must be finite and >= 0", seg.ramp),
+                    format!("ramp {} must be finite and >= 0", fmt_num(seg.ramp)),
                 ));
             }
             if i == 0 {
@@ -170,7 +175,7 @@ impl SurfaceSchedule {
                     return Err(err(
                         i,
                         seg,
-                        format!("the first segment must start at 0, not {x}"),
+                        format!("the first segment must start at 0, not {}", fmt_num(x)),
                     ));
                 }
                 if seg.ramp != 0.0 {
@@ -187,7 +192,11 @@ impl SurfaceSchedule {
                     return Err(err(
                         i,
                         seg,
-                        format!("starts must be strictly increasing: {x} follows {px}"),
+                        format!(
+                            "starts must be strictly increasing: {} follows {}",
+                            fmt_num(x),
+                            fmt_num(px)
+                        ),
                     ));
                 }
                 if px + prev.ramp > x {
@@ -195,8 +204,9 @@ impl SurfaceSchedule {
                         i,
                         seg,
                         format!(
-                            "starts at {x}, before the previous segment's ramp ends at {}",
-                            px + prev.ramp
+                            "starts at {}, before the previous segment's ramp ends at {}",
+                            fmt_num(x),
+                            fmt_num(px + prev.ramp)
                         ),
                     ));
                 }
@@ -206,7 +216,7 @@ impl SurfaceSchedule {
     }
 
     /// Precomputes peaks and slopes of structurally valid segments.
-    fn prepare(segments: Vec<SurfaceSegment>) -> Self {
+    pub(crate) fn prepare(segments: Vec<SurfaceSegment>) -> Self {
         let mut prepared: Vec<Prepared> = Vec::with_capacity(segments.len());
         for (i, seg) in segments.iter().enumerate() {
             let peak = seg.curve.peak();

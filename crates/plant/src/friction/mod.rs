@@ -9,11 +9,41 @@ mod tabulated;
 
 pub use tabulated::TabulatedCurve;
 
-use crate::error::PlantError;
+use crate::error::{PlantError, in_range};
+use crate::fmt::fmt_num;
+use crate::limits::Range;
 use std::sync::Arc;
 
 /// Number of grid intervals of the dense scan used to locate peaks and maximum slopes.
 const SCAN_INTERVALS: usize = 1000;
+
+/// The largest friction coefficient any curve may reach on `s ∈ [0, 1]`: 3. Road tyres on dry
+/// surfaces reach about 1.2, racing slicks on a prepared track about 2; anything above 3 describes
+/// no tyre. Curves must also stay `≥ 0` there (a braked wheel's force never pushes the belt forward).
+pub const MAX_MU: f64 = 3.0;
+
+/// The physical range of µ on `s ∈ [0, 1]`: `[0, MAX_MU]`.
+pub const MU_RANGE: Range = Range::new(0.0, MAX_MU);
+
+/// Coefficient ranges. Inside them every curve is finite; whether it stays in [`MU_RANGE`] is then
+/// checked on a grid of slips.
+mod coeff {
+    use crate::limits::Range;
+    /// Burckhardt c1.
+    pub const C1: Range = Range::new(1.0e-3, 100.0);
+    /// Burckhardt c2 (the ice preset has 306).
+    pub const C2: Range = Range::new(1.0e-3, 1.0e4);
+    /// Burckhardt c3.
+    pub const C3: Range = Range::new(0.0, 100.0);
+    /// Pacejka B.
+    pub const B: Range = Range::new(1.0e-3, 1.0e3);
+    /// Pacejka C.
+    pub const C: Range = Range::new(1.0e-3, 10.0);
+    /// Pacejka D (|µ| ≤ D).
+    pub const D: Range = Range::new(1.0e-3, super::MAX_MU);
+    /// Pacejka E (≤ 1 keeps the curve's argument monotone in s).
+    pub const E: Range = Range::new(-10.0, 1.0);
+}
 
 /// A µ–s friction curve.
 ///
@@ -52,35 +82,46 @@ pub enum FrictionCurve {
 }
 
 impl FrictionCurve {
-    /// Checks the curve's coefficients.
+    /// Checks the curve's coefficients and that µ is physical: finite and in `[0, MAX_MU]`
+    /// ([`MAX_MU`] = 3) at every slip of a grid of 1001 points on [0, 1].
+    ///
+    /// Coefficient ranges: Burckhardt `c1 ∈ [1e-3, 100]`, `c2 ∈ [1e-3, 1e4]`, `c3 ∈ [0, 100]`;
+    /// Pacejka `B ∈ [1e-3, 1e3]`, `C ∈ [1e-3, 10]`, `D ∈ [1e-3, 3]`, `E ∈ [−10, 1]`. Tables are checked when they are
+    /// built ([`TabulatedCurve::from_points`]); their interpolant never leaves the knots' range.
     ///
     /// # Errors
     ///
-    /// [`PlantError::InvalidParam`] naming the coefficient (prefixed with `prefix`) and its value.
+    /// [`PlantError::OutOfRange`] naming the coefficient (prefixed with `prefix`), its value and
+    /// range, or naming `{prefix}mu(s)` with the value of µ that leaves `[0, 3]`.
     pub fn validate(&self, prefix: &str) -> Result<(), PlantError> {
-        use crate::error::{non_negative, positive};
         match *self {
             Self::Burckhardt { c1, c2, c3 } => {
-                positive(&format!("{prefix}c1"), c1)?;
-                positive(&format!("{prefix}c2"), c2)?;
-                non_negative(&format!("{prefix}c3"), c3)
+                in_range(&format!("{prefix}c1"), c1, coeff::C1, "")?;
+                in_range(&format!("{prefix}c2"), c2, coeff::C2, "")?;
+                in_range(&format!("{prefix}c3"), c3, coeff::C3, "")?;
             }
             Self::Pacejka { b, c, d, e } => {
-                positive(&format!("{prefix}b"), b)?;
-                positive(&format!("{prefix}c"), c)?;
-                positive(&format!("{prefix}d"), d)?;
-                if !(e.is_finite() && e <= 1.0) {
-                    return Err(PlantError::param(
-                        format!("{prefix}e"),
-                        e,
-                        "must be finite and <= 1",
-                    ));
-                }
-                Ok(())
+                in_range(&format!("{prefix}b"), b, coeff::B, "")?;
+                in_range(&format!("{prefix}c"), c, coeff::C, "")?;
+                in_range(&format!("{prefix}d"), d, coeff::D, "")?;
+                in_range(&format!("{prefix}e"), e, coeff::E, "")?;
             }
             // Tables are validated when they are built.
-            Self::Table(_) => Ok(()),
+            Self::Table(_) => return Ok(()),
         }
+        for i in 0..=SCAN_INTERVALS {
+            let s = i as f64 / SCAN_INTERVALS as f64;
+            let mu = self.mu(s);
+            if !MU_RANGE.contains(mu) {
+                return Err(PlantError::OutOfRange {
+                    field: format!("{prefix}mu({})", fmt_num(s)),
+                    value: mu,
+                    range: MU_RANGE,
+                    unit: "",
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The friction coefficient at braking slip `slip` (dimensionless).

@@ -1,13 +1,16 @@
 //! A tabulated µ–s curve with monotone cubic (PCHIP) interpolation.
 
 use crate::error::PlantError;
+use crate::fmt::fmt_num;
+use crate::friction::MAX_MU;
 use std::path::Path;
 
 /// A µ–s curve given by points, interpolated by a monotone piecewise-cubic Hermite spline
 /// (PCHIP, Fritsch–Carlson), so the interpolant never overshoots the data: between two points it stays
 /// between their values, and it keeps every local maximum of the data where the data has it.
 ///
-/// Slip points are strictly increasing in `[0, 1]`; µ values are finite and `≥ 0`. When the first
+/// Slip points are finite and strictly increasing in `[0, 1]`; µ values are finite and in
+/// `[0, 3]` ([`crate::MAX_MU`]). When the first
 /// slip is above 0, the point `(0, 0)` is prepended (no slip, no force). Beyond the last point the last
 /// µ is held.
 ///
@@ -37,13 +40,14 @@ impl TabulatedCurve {
     /// # Errors
     ///
     /// [`PlantError::Table`] naming the point: fewer than 2 points, lengths that differ, a value that is
-    /// not finite, slip outside [0, 1] or not strictly increasing, negative µ.
+    /// not finite, slip outside [0, 1] or not strictly increasing, µ outside [0, 3].
     pub fn from_points(slip: Vec<f64>, mu: Vec<f64>) -> Result<Self, PlantError> {
         Self::build(slip, mu).map_err(|(index, msg)| PlantError::Table { index, msg })
     }
 
-    /// Reads a curve from a CSV file: a header line `slip,mu`, then one `slip,mu` pair per line.
-    /// Blank lines and lines starting with `#` are ignored; a `#` after the values starts a comment.
+    /// Reads a curve from a CSV file (UTF-8, a byte-order mark at the start is accepted): a header
+    /// line `slip,mu`, then one `slip,mu` pair per line. Blank lines and lines starting with `#` are
+    /// ignored; a `#` after the values starts a comment.
     ///
     /// # Errors
     ///
@@ -73,6 +77,8 @@ impl TabulatedCurve {
         let mut slip = Vec::new();
         let mut mu = Vec::new();
         let mut lines = Vec::new();
+        // A UTF-8 byte-order mark (spreadsheets write one) is not part of the header.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         for (i, raw) in text.lines().enumerate() {
             let line_no = i + 1;
             let content = raw.split('#').next().unwrap_or("").trim();
@@ -131,18 +137,29 @@ impl TabulatedCurve {
             ));
         }
         for (i, (&s, &m)) in slip.iter().zip(&mu).enumerate() {
-            if !s.is_finite() || !(0.0..=1.0).contains(&s) {
-                return Err((i, format!("slip {s} is outside [0, 1]")));
+            if !(0.0..=1.0).contains(&s) {
+                return Err((
+                    i,
+                    format!("slip {} must be finite and in [0, 1]", fmt_num(s)),
+                ));
             }
-            if !m.is_finite() || m < 0.0 {
-                return Err((i, format!("mu {m} must be finite and >= 0")));
+            if !(0.0..=MAX_MU).contains(&m) {
+                return Err((
+                    i,
+                    format!(
+                        "mu {} must be finite and in [0, {}] (the physical range of tyre friction)",
+                        fmt_num(m),
+                        fmt_num(MAX_MU)
+                    ),
+                ));
             }
             if i > 0 && s <= slip[i - 1] {
                 return Err((
                     i,
                     format!(
-                        "slip must be strictly increasing: {s} follows {}",
-                        slip[i - 1]
+                        "slip must be strictly increasing: {} follows {}",
+                        fmt_num(s),
+                        fmt_num(slip[i - 1])
                     ),
                 ));
             }
@@ -335,8 +352,13 @@ mod tests {
             |s: Vec<f64>, m: Vec<f64>| TabulatedCurve::from_points(s, m).unwrap_err().to_string();
         assert!(e(vec![0.0], vec![0.0]).contains("at least 2"));
         assert!(e(vec![0.0, 0.1, 0.1], vec![0.0, 1.0, 1.0]).contains("point 2"));
-        assert!(e(vec![0.0, 1.2], vec![0.0, 1.0]).contains("outside"));
-        assert!(e(vec![0.0, 0.5], vec![0.0, -1.0]).contains(">= 0"));
+        assert!(
+            e(vec![0.0, 1.2], vec![0.0, 1.0]).contains("slip 1.2 must be finite and in [0, 1]")
+        );
+        assert!(e(vec![0.0, 0.5], vec![0.0, -1.0]).contains("mu -1 must be finite and in [0, 3]"));
+        assert!(e(vec![0.0, 0.5], vec![0.0, 3.5]).contains("mu 3.5 must be finite and in [0, 3]"));
+        assert!(e(vec![0.0, f64::INFINITY], vec![0.0, 1.0]).contains("slip inf"));
+        assert!(TabulatedCurve::from_points(vec![0.0, 0.5], vec![0.0, 3.0]).is_ok());
         assert!(e(vec![0.0, 0.5], vec![0.0, f64::NAN]).contains("finite"));
         assert!(e(vec![0.0, 0.5], vec![0.0]).contains("2 slip values but 1 mu values"));
     }
@@ -361,6 +383,51 @@ mod tests {
         assert!(e("slip,mu\n0,0\n").contains("at least 2"));
         assert!(e("# only a comment\n").starts_with("belt.csv:0: empty file"));
         assert!(e("slip,mu\n0,0\n\n0.5,-0.2\n").starts_with("belt.csv:4: mu -0.2"));
+    }
+
+    #[test]
+    fn csv_refuses_unphysical_mu_with_the_line() {
+        let p = Path::new("belt.csv");
+        let e = |text: &str| {
+            TabulatedCurve::from_csv_str(text, p)
+                .unwrap_err()
+                .to_string()
+        };
+        assert_eq!(
+            e("slip,mu\n0,0\n0.1,1e300\n1,0.8\n"),
+            "belt.csv:3: mu 1e300 must be finite and in [0, 3] (the physical range of tyre friction)"
+        );
+        assert!(
+            e("slip,mu\n0,0\n0.1,0.9\n# c\n0.2,50\n").starts_with("belt.csv:5: mu 50 must be"),
+            "{}",
+            e("slip,mu\n0,0\n0.1,0.9\n# c\n0.2,50\n")
+        );
+        // 1e400 parses as infinity.
+        assert!(e("slip,mu\n0,0\n0.1,1e400\n").starts_with("belt.csv:3: mu inf must be finite"));
+        assert!(e("slip,mu\n0,0\n1e-300,0.5\n2,0.5\n").starts_with("belt.csv:4: slip 2 must"));
+        assert!(e("slip,mu\n0,0\nNaN,0.5\n").starts_with("belt.csv:3: slip NaN must be finite"));
+        assert!(e("slip,mu\n0,0\n0.5,1e-12\n0.4,0\n").contains("0.4 follows 0.5"));
+    }
+
+    #[test]
+    fn csv_accepts_a_byte_order_mark() {
+        let t = TabulatedCurve::from_csv_str(
+            "\u{feff}slip,mu\n0,0\n0.2,1.0\n1,0.8\n",
+            Path::new("x.csv"),
+        )
+        .unwrap();
+        assert_eq!(t.peak(), (0.2, 1.0));
+        let t = TabulatedCurve::from_csv_str(
+            "\u{feff}# made by a spreadsheet\nslip,mu\n0.1,0.5\n1,0.8\n",
+            Path::new("x.csv"),
+        )
+        .unwrap();
+        assert_eq!(t.slips(), &[0.0, 0.1, 1.0]);
+        // Only at the start: a mark inside the file is still an error.
+        let e = TabulatedCurve::from_csv_str("slip,mu\n\u{feff}0,0\n1,0.8\n", Path::new("x.csv"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("x.csv:2: slip"), "{e}");
     }
 
     #[test]

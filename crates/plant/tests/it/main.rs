@@ -1,5 +1,6 @@
 //! The plant crate's one integration-test binary.
 
+mod bounds;
 mod dynamics;
 mod no_alloc;
 mod properties;

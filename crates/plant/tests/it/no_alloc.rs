@@ -4,8 +4,8 @@
 //! other tests of this binary, running in parallel, do not disturb the count.
 
 use absbench_plant::{
-    Bench, BenchConfig, FrictionCurve, Integrator, Road, Schedule, SegmentStart, SurfaceSchedule,
-    SurfaceSegment, TabulatedCurve,
+    Bench, BenchConfig, BrakeModel, FrictionCurve, HydraulicParams, Integrator, Range, Road,
+    Schedule, SegmentStart, StepOutcome, SurfaceSchedule, SurfaceSegment, TabulatedCurve,
 };
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -16,13 +16,15 @@ struct Counting;
 thread_local! {
     static COUNTING: Cell<bool> = const { Cell::new(false) };
     static COUNT: Cell<u64> = const { Cell::new(0) };
+    static LARGEST: Cell<usize> = const { Cell::new(0) };
 }
 
-fn note() {
+fn note(size: usize) {
     // `try_with`: the allocator may run while thread-locals are being torn down.
     let _ = COUNTING.try_with(|on| {
         if on.get() {
             let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+            let _ = LARGEST.try_with(|c| c.set(c.get().max(size)));
         }
     });
 }
@@ -31,20 +33,31 @@ fn note() {
 #[allow(unsafe_code)]
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
+        note(layout.size());
         unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        note(layout.size());
+        unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
+        note(new_size);
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
+
+/// The largest single allocation on this thread while `f` runs, bytes.
+fn largest_allocation_in(f: impl FnOnce()) -> usize {
+    LARGEST.with(|c| c.set(0));
+    allocations_in(f);
+    LARGEST.with(|c| c.get())
+}
 
 fn allocations_in(f: impl FnOnce()) -> u64 {
     COUNT.with(|c| c.set(0));
@@ -104,7 +117,12 @@ fn step_and_measure_do_not_allocate() {
                 } else {
                     2.0e6
                 };
-                b.step(cmd);
+                if b.step(cmd) == StepOutcome::NonFinite {
+                    sink = f64::NAN;
+                }
+                if b.non_finite().is_some() {
+                    sink = f64::NAN;
+                }
                 if k.is_multiple_of(100) {
                     let m = b.measure(cmd);
                     sink += m.wheel_omega_rad_s + m.brake_pressure_pa + b.truth().peak_mu;
@@ -120,4 +138,29 @@ fn step_and_measure_do_not_allocate() {
         });
         assert_eq!(seen, 1);
     }
+}
+
+#[test]
+fn a_huge_dead_time_buffer_is_refused_without_allocating_it() {
+    let mut c = BenchConfig::default();
+    c.params.limits.dt_s = Range::new(1e-12, 1e-2);
+    c.params.dt_s = 1e-12;
+    c.brake = BrakeModel::Hydraulic(HydraulicParams {
+        dead_time_s: 1.0,
+        ..HydraulicParams::default()
+    });
+    let mut result = None;
+    let largest = largest_allocation_in(|| result = Some(Bench::new(c).map(|_| ())));
+    let e = result.unwrap().unwrap_err().to_string();
+    assert!(e.contains("hydraulic.dead_time_s"), "{e}");
+    assert!(largest < 1 << 16, "largest allocation {largest} bytes");
+    // The tracker does see a large allocation: a valid 1e5-step buffer (800 kB).
+    let mut ok = BenchConfig::default();
+    ok.params.dt_s = 1e-6;
+    ok.brake = BrakeModel::Hydraulic(HydraulicParams {
+        dead_time_s: 0.1,
+        ..HydraulicParams::default()
+    });
+    let largest = largest_allocation_in(|| drop(Bench::new(ok).unwrap()));
+    assert!(largest >= 800_000, "{largest}");
 }

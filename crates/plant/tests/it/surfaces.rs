@@ -35,10 +35,28 @@ fn malformed_files_name_the_file_and_line() {
             ":4:",
             "strictly increasing",
         ),
-        ("# c\nslip,mu\n0,0\n0.2,-1.0\n", ":4:", ">= 0"),
+        (
+            "# c\nslip,mu\n0,0\n0.2,-1.0\n",
+            ":4:",
+            "mu -1 must be finite and in [0, 3]",
+        ),
+        (
+            "slip,mu\n0,0\n0.1,1e300\n",
+            ":3:",
+            "mu 1e300 must be finite and in [0, 3]",
+        ),
+        (
+            "slip,mu\n0,0\n0.1,0.5\n0.2,50\n",
+            ":4:",
+            "mu 50 must be finite and in [0, 3]",
+        ),
         ("slip,mu\n0.5,1.0\n", ":0:", "at least 2"),
         ("mu,slip\n", ":1:", "header"),
-        ("slip,mu\n0,0\n1.5,0.7\n", ":3:", "outside [0, 1]"),
+        (
+            "slip,mu\n0,0\n1.5,0.7\n",
+            ":3:",
+            "slip 1.5 must be finite and in [0, 1]",
+        ),
     ];
     for (text, line, what) in cases {
         let mut f = tempfile::NamedTempFile::new().unwrap();
