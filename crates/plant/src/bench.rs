@@ -395,24 +395,27 @@ impl Bench {
     }
 
     /// Sets the sticky non-finite flag if a state quantity is NaN or infinite and the flag is not
-    /// set yet (in the order they are computed: speeds, slip, µ, slope, force). Branch-light on
-    /// the finite path; no allocation.
+    /// set yet. One test on the finite path, no allocation.
     #[inline]
     fn check_finite(&mut self) {
         let st = &self.state;
-        let all_finite = st.belt_speed_mps.is_finite()
-            & st.wheel_omega_rad_s.is_finite()
-            & st.slip.is_finite()
-            & st.mu.is_finite()
-            & self.mu_slope.is_finite()
-            & st.tire_force_n.is_finite();
+        // x·0 is 0 for every finite x and NaN for NaN and ±∞, and the sum cannot overflow. These
+        // four cover the rest: with finite speeds the slip is finite (re ≤ 1 m, v ≥ 0 and the
+        // denominator ≥ 0.1 m/s), a NaN slip gives a NaN µ, and a non-finite µ a non-finite force.
+        let all_finite = (st.belt_speed_mps * 0.0
+            + st.wheel_omega_rad_s * 0.0
+            + self.mu_slope * 0.0
+            + st.tire_force_n * 0.0)
+            == 0.0;
         if !all_finite && self.non_finite.is_none() {
             self.non_finite = Some(self.first_non_finite());
         }
     }
 
-    /// Which quantity is non-finite (the first in the order of computation).
+    /// Which quantity is non-finite: the first in the order of computation (speeds, slip, µ,
+    /// slope, force).
     #[cold]
+    #[inline(never)]
     fn first_non_finite(&self) -> NonFinite {
         let st = &self.state;
         let candidates = [
@@ -583,12 +586,14 @@ mod tests {
 
     #[test]
     fn a_nan_at_construction_is_flagged_at_t_0() {
-        let mut config = BenchConfig::default();
-        config.surface = SurfaceSchedule::constant(FrictionCurve::Burckhardt {
-            c1: 1.0,
-            c2: f64::NAN,
-            c3: 0.5,
-        });
+        let config = BenchConfig {
+            surface: SurfaceSchedule::constant(FrictionCurve::Burckhardt {
+                c1: 1.0,
+                c2: f64::NAN,
+                c3: 0.5,
+            }),
+            ..BenchConfig::default()
+        };
         let mut b = Bench::build(config);
         let nf = b.non_finite().expect("flagged at construction");
         assert_eq!((nf.quantity, nf.t_s), ("mu", 0.0));

@@ -6,7 +6,10 @@
 //! controllers: a controller only ever sees the [`absbench_core::Measurement`] that
 //! [`Bench::measure`] produces, while [`Bench::state`] (the true state) feeds traces and metrics.
 //!
-//! Defaults come from `MODEL.md` §1–2, a reconstruction: the paper's parameter tables were lost.
+//! Defaults are the bench's nominal numbers ([`absbench_core::nominal`]), a reconstruction: the
+//! paper's parameter tables were lost. Everything a user gives is checked against a physical range
+//! ([`BenchLimits`], [`limits::bounds`], [`MAX_MU`], [`MAX_SCHEDULE_POINTS`]), and a value that
+//! still goes non-finite during a run is caught where it arises ([`Bench::non_finite`]).
 //!
 //! ```
 //! use absbench_core::units::G_MPS2;

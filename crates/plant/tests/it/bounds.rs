@@ -181,16 +181,20 @@ fn a_dead_time_buffer_beyond_1e6_steps_is_refused_before_allocating() {
 
 #[test]
 fn the_initial_speed_and_the_load_schedule_stay_within_the_bench_limits() {
-    let mut c = BenchConfig::default();
-    c.initial_speed_mps = 60.0; // 216 km/h
+    let mut c = BenchConfig {
+        initial_speed_mps: 60.0, // 216 km/h
+        ..BenchConfig::default()
+    };
     assert_eq!(
         refused(c.clone()),
         "invalid parameter `initial_speed_mps` = 60 m/s: must lie in [0, 55.55555555555556] m/s"
     );
     c.params.limits = BenchLimits::default().with_max_belt_speed_kph(250.0);
     Bench::new(c).unwrap();
-    let mut c = BenchConfig::default();
-    c.normal_load = Schedule::steps(vec![(0.0, 3200.0), (1.0, 2e4)]).unwrap();
+    let c = BenchConfig {
+        normal_load: Schedule::steps(vec![(0.0, 3200.0), (1.0, 2e4)]).unwrap(),
+        ..BenchConfig::default()
+    };
     let e = refused(c);
     assert!(
         e.contains("normal_load_n (at t = 1 s)` = 20000: must lie in [0, 10000]"),
