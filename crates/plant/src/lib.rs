@@ -6,7 +6,10 @@
 //! controllers: a controller only ever sees the [`absbench_core::Measurement`] that
 //! [`Bench::measure`] produces, while [`Bench::state`] (the true state) feeds traces and metrics.
 //!
-//! Defaults come from `MODEL.md` §1–2, a reconstruction: the paper's parameter tables were lost.
+//! Defaults are the bench's nominal numbers ([`absbench_core::nominal`]), a reconstruction: the
+//! paper's parameter tables were lost. Everything a user gives is checked against a physical range
+//! ([`BenchLimits`], [`limits::bounds`], [`MAX_MU`], [`MAX_SCHEDULE_POINTS`]), and a value that
+//! still goes non-finite during a run is caught where it arises ([`Bench::non_finite`]).
 //!
 //! ```
 //! use absbench_core::units::G_MPS2;
@@ -36,17 +39,21 @@
 pub mod bench;
 pub mod brake;
 pub mod error;
+pub mod fmt;
 pub mod friction;
+pub mod limits;
 pub mod params;
 pub mod schedule;
 pub mod sensors;
 pub mod surface;
 
-pub use bench::{Bench, BenchConfig, BenchState, STANDSTILL_MPS, StepOutcome};
+pub use bench::{Bench, BenchConfig, BenchState, NonFinite, STANDSTILL_MPS, StepOutcome};
 pub use brake::{BrakeModel, HydraulicParams};
 pub use error::PlantError;
-pub use friction::{FrictionCurve, Road, TabulatedCurve};
+pub use fmt::{FmtNum, fmt_num};
+pub use friction::{FrictionCurve, MAX_MU, Road, TabulatedCurve};
+pub use limits::{BenchLimits, LimitError, Range};
 pub use params::{BenchParams, Integrator};
-pub use schedule::{Interpolation, Schedule};
+pub use schedule::{Interpolation, MAX_SCHEDULE_POINTS, Schedule};
 pub use sensors::SensorParams;
 pub use surface::{SegmentStart, SurfacePoint, SurfaceSchedule, SurfaceSegment};
