@@ -200,7 +200,10 @@ fn figure(
 fn finish(outcomes: &[&Outcome], strict: bool, what: &str) -> anyhow::Result<ExitCode> {
     for o in outcomes {
         for w in &o.warnings {
-            warn(&format!("{} ({}): {w}", o.scenario.name, o.summary.controller));
+            warn(&format!(
+                "{} ({}): {w}",
+                o.scenario.name, o.summary.controller
+            ));
         }
     }
     if let Some(code) = signals::exit_code() {
@@ -303,8 +306,17 @@ fn cmd_run(a: &RunArgs) -> anyhow::Result<ExitCode> {
         // The paper's figures set the bench ("real") beside the simplified model ("simulated": ideal
         // brake and sensors) run with the same controller.
         let sdir = dir.subdir(Path::new("simulated"))?;
-        let s = simulate(&scenario.simplified(), Some(&sdir), RunOptions { progress: false, ..opts })?;
-        figure(&dir, "figure", |stem| figures::run_figure(stem, &o, Some(&s)))?;
+        let s = simulate(
+            &scenario.simplified(),
+            Some(&sdir),
+            RunOptions {
+                progress: false,
+                ..opts
+            },
+        )?;
+        figure(&dir, "figure", |stem| {
+            figures::run_figure(stem, &o, Some(&s))
+        })?;
         sim = Some(s);
     }
     say(&summary_table(&o.summary));
@@ -347,7 +359,9 @@ fn cmd_compare(a: &CompareArgs) -> anyhow::Result<ExitCode> {
     let summaries: Vec<&Summary> = outcomes.iter().map(|o| &o.summary).collect();
     let json = serde_json::to_string_pretty(&summaries)? + "\n";
     dir.write_atomic(Path::new("comparison.json"), json.as_bytes())?;
-    figure(&dir, "overlay", |stem| figures::overlay_figure(stem, &outcomes))?;
+    figure(&dir, "overlay", |stem| {
+        figures::overlay_figure(stem, &outcomes)
+    })?;
     say(&table.text);
     say(&format!("wrote {}\n", out.display()));
     let all: Vec<&Outcome> = outcomes.iter().collect();
@@ -413,7 +427,9 @@ fn cmd_paper(a: &PaperArgs) -> anyhow::Result<ExitCode> {
     for (real, sim, controllers) in runs {
         let stem = stem_of(&real.scenario);
         let test = out.subdir(Path::new(&stem))?;
-        let plots = figure(&test, "figure", |st| figures::run_figure(st, &real, Some(&sim)))?;
+        let plots = figure(&test, "figure", |st| {
+            figures::run_figure(st, &real, Some(&sim))
+        })?;
         tests.push(report::PaperTest {
             stem,
             real,

@@ -32,7 +32,6 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-mod fmt;
 pub mod metrics;
 mod plan;
 pub mod runner;
@@ -40,7 +39,7 @@ pub mod scenario;
 pub mod sink;
 pub mod trace;
 
-pub use fmt::fmt_num;
+pub use absbench_plant::fmt_num;
 pub use plan::RunPlan;
 pub use runner::{RunControl, RunError, RunOutput, Runner, SimError, StopReason, run};
 pub use scenario::{Problem, Scenario, ScenarioError};

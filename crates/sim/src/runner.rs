@@ -317,6 +317,16 @@ impl Runner {
             }
             let outcome = self.bench.step(cmd.pressure_pa);
             k += 1;
+            if matches!(outcome, StepOutcome::NonFinite) {
+                self.record(chunk, sink, &meas, demand_pa, &cmd, &signals)?;
+                let (t_s, channel) = self
+                    .bench
+                    .non_finite()
+                    .map_or((self.bench.t_s(), "plant state"), |nf| {
+                        (nf.t_s, nf.quantity)
+                    });
+                return Err(SimError::NonFinite { t_s, channel });
+            }
             if matches!(outcome, StepOutcome::Stopped) {
                 self.record(chunk, sink, &meas, demand_pa, &cmd, &signals)?;
                 return Ok(StopReason::Standstill);

@@ -106,9 +106,7 @@ impl FileSink {
         let ctx = |e: std::io::Error| anyhow::anyhow!("writing {}: {e}", path.display());
         Ok(match format {
             TraceFormat::Csv => FileSink::Csv(CsvSink::new(file, &names).map_err(ctx)?),
-            TraceFormat::Parquet => {
-                FileSink::Parquet(ParquetSink::new(file, &names).map_err(ctx)?)
-            }
+            TraceFormat::Parquet => FileSink::Parquet(ParquetSink::new(file, &names).map_err(ctx)?),
         })
     }
 
@@ -163,10 +161,9 @@ fn run_warnings(scenario: &Scenario, trace: &Trace, summary: &Summary) -> Vec<St
         ));
     }
     if summary.fault_time_s > 0.0 {
-        let bits = trace
-            .get(Channel::Fault)
-            .iter()
-            .fold(0u32, |acc, &f| if f.is_finite() { acc | f as u32 } else { acc });
+        let bits = trace.get(Channel::Fault).iter().fold(0u32, |acc, &f| {
+            if f.is_finite() { acc | f as u32 } else { acc }
+        });
         let first = trace
             .get(Channel::Fault)
             .iter()

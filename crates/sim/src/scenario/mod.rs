@@ -550,10 +550,64 @@ fn bench(raw: &RawScenario, p: &mut Problems<'_>) -> BenchParams {
     {
         bench.dt_s = dt;
     }
+    if let Some(v) = &b.max_belt_speed_kph
+        && let Some(kph) = check_num(p, v, "bench.max_belt_speed_kph", Bounds::above(0.0, 1000.0))
+    {
+        bench.limits = bench.limits.with_max_belt_speed_kph(kph);
+    }
     if let Err(e) = bench.validate() {
-        p.at(None, format!("bench: {e}"));
+        plant_problem(p, b, &e);
     }
     bench
+}
+
+/// The `[bench]` key, and the factor from SI to the file's unit, of a plant parameter.
+fn bench_key(field: &str) -> (&str, f64, &'static str) {
+    match field {
+        "brake_gain_nm_per_pa" => ("brake_gain_nm_per_bar", BAR_TO_PA, "N·m/bar"),
+        "max_pressure_pa" => ("max_pressure_bar", 1.0 / BAR_TO_PA, "bar"),
+        f => (f, 1.0, ""),
+    }
+}
+
+/// A unit-converted number for a message: rounded to 12 significant digits, so that 5e7 Pa reads
+/// as 500 bar and not 500.00000000000006.
+fn round12(x: f64) -> String {
+    crate::fmt_num(format!("{x:.11e}").parse().unwrap_or(x)).to_string()
+}
+
+/// Reports a plant validation error at the `[bench]` key it names.
+fn plant_problem(p: &mut Problems<'_>, b: &raw::RawBench, e: &PlantError) {
+    let field = match e {
+        PlantError::OutOfRange { field, .. } | PlantError::InvalidParam { field, .. } => {
+            field.as_str()
+        }
+        _ => "",
+    };
+    let (key, scale, file_unit) = bench_key(field);
+    let span = match key {
+        "normal_load_n" => b.normal_load_n.as_ref(),
+        "rolling_radius_m" => b.rolling_radius_m.as_ref(),
+        "wheel_inertia_kg_m2" => b.wheel_inertia_kg_m2.as_ref(),
+        "brake_gain_nm_per_bar" => b.brake_gain_nm_per_bar.as_ref(),
+        "max_pressure_bar" => b.max_pressure_bar.as_ref(),
+        "drum_radius_m" => b.drum_radius_m.as_ref(),
+        "belt_inertia_kg_m2" => b.belt_inertia_kg_m2.as_ref(),
+        "dt_s" => b.dt_s.as_ref(),
+        _ => None,
+    }
+    .map(|v| v.span());
+    let msg = match e {
+        PlantError::OutOfRange { value, range, .. } if scale != 1.0 => format!(
+            "`bench.{key}` = {} is outside the bench's range [{}, {}] {file_unit}",
+            round12(value * scale),
+            round12(range.min * scale),
+            round12(range.max * scale)
+        ),
+        _ if span.is_some() => format!("`bench.{key}`: {e}"),
+        _ => format!("bench: {e}"),
+    };
+    p.at(span, msg);
 }
 
 /// Checks that the steps, the control period and the record rate fit together, and that the
@@ -657,8 +711,33 @@ fn validate(
     };
     let t = times(&raw, p);
     let bench = bench(&raw, p);
+    if let Some(v0) = t.initial_speed_mps
+        && bench.limits.check_belt_speed_mps(v0).is_err()
+    {
+        p.at(
+            t.speed_span.clone(),
+            format!(
+                "the initial speed {} m/s ({} km/h) is above the bench's maximum belt speed of {} km/h \
+                 (a km/h value in `initial_speed_mps`? use `initial_speed_kph`; or raise \
+                 `bench.max_belt_speed_kph`)",
+                crate::fmt_num(v0),
+                crate::fmt_num((v0 * 36.0).round() / 10.0),
+                crate::fmt_num(bench.limits.max_belt_speed_kph())
+            ),
+        );
+    }
     sizes(&raw, &t, &bench, p);
     let brake = sections::brake_model(p, raw.brake.as_ref());
+    if let BrakeModel::Hydraulic(h) = &brake
+        && let Err(e) = h.validate_for_step(bench.dt_s)
+    {
+        let span = raw
+            .brake
+            .as_ref()
+            .and_then(|b| b.dead_time_s.as_ref())
+            .map(|v| v.span());
+        p.at(span, format!("`brake.dead_time_s`: {e}"));
+    }
     let surfaces = surfaces::surfaces(p, &raw.surface, base_dir);
     let (demand, load, pad_friction) = schedules(&raw, &bench, p);
     let sensors = sections::sensors(p, raw.sensors.as_ref());
@@ -685,7 +764,7 @@ fn validate(
         }
         None => RoadClasses::shipped(),
     };
-    warnings(&raw, &t, &bench, &surfaces, w);
+    warnings(&raw, &t, &surfaces, w);
 
     if let (Some(v0), Some(span)) = (t.initial_speed_mps, t.speed_span.clone())
         && v0 <= t.stop_speed_mps
@@ -773,32 +852,8 @@ fn schedules(
     (demand, load, pad_friction)
 }
 
-/// The bench's maximum belt speed, m/s (200 km/h).
-pub const MAX_BELT_SPEED_MPS: f64 = 200.0 / 3.6;
-
 /// What is allowed but looks like a mistake.
-fn warnings(
-    raw: &RawScenario,
-    t: &Times,
-    bench: &BenchParams,
-    surfaces: &[SurfaceSegment],
-    w: &mut Problems<'_>,
-) {
-    let _ = bench;
-    if let Some(v0) = t.initial_speed_mps
-        && v0 > MAX_BELT_SPEED_MPS
-    {
-        w.at(
-            t.speed_span.clone(),
-            format!(
-                "the initial speed {} m/s ({} km/h) is above the bench's maximum belt speed of \
-                 {} km/h (a km/h value in `initial_speed_mps`?)",
-                crate::fmt_num(v0),
-                crate::fmt_num((v0 * 3.6 * 10.0).round() / 10.0),
-                crate::fmt_num(MAX_BELT_SPEED_MPS * 3.6)
-            ),
-        );
-    }
+fn warnings(raw: &RawScenario, t: &Times, surfaces: &[SurfaceSegment], w: &mut Problems<'_>) {
     if t.record_rate_hz < MIN_QUIET_RECORD_RATE_HZ {
         w.at(
             raw.record_rate_hz.as_ref().map(|v| v.span()),

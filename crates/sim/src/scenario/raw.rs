@@ -45,6 +45,7 @@ pub(crate) struct RawBench {
     pub drum_radius_m: Num,
     pub belt_inertia_kg_m2: Num,
     pub dt_s: Num,
+    pub max_belt_speed_kph: Num,
 }
 
 #[derive(Debug, Deserialize)]

@@ -201,16 +201,46 @@ fn runs_too_large_to_record_or_step_are_refused_up_front() {
 }
 
 #[test]
-fn implausible_values_are_warnings() {
-    // A km/h value typed into the m/s key.
-    let s = parse(&V2.replace("initial_speed_mps = 27.2", "initial_speed_mps = 144")).unwrap();
-    assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
-    assert!(
-        s.warnings[0].msg.contains("maximum belt speed"),
-        "{:?}",
-        s.warnings
+fn a_speed_the_bench_cannot_reach_is_refused_at_its_line() {
+    // A km/h value typed into the m/s key: above the bench's 200 km/h.
+    one_problem(
+        &V2.replace("initial_speed_mps = 27.2", "initial_speed_mps = 144"),
+        3,
+        "above the bench's maximum belt speed of 200 km/h",
     );
-    assert_eq!(s.warnings[0].line, 3);
+    // The maximum is a parameter of the bench.
+    let s = parse(&format!(
+        "{}[bench]\nmax_belt_speed_kph = 300.0\n",
+        V2.replace("initial_speed_mps = 27.2", "initial_speed_kph = 250")
+    ))
+    .unwrap();
+    assert!((s.initial_speed_mps - 250.0 / 3.6).abs() < 1e-12);
+}
+
+#[test]
+fn bench_parameters_outside_their_range_name_the_key_in_file_units() {
+    one_problem(
+        &format!("{V2}[bench]\nbelt_inertia_kg_m2 = 1e-9\n"),
+        11,
+        "`bench.belt_inertia_kg_m2`",
+    );
+    one_problem(
+        &format!("{V2}[bench]\nmax_pressure_bar = 500.0\n"),
+        11,
+        "`bench.max_pressure_bar` = 500 is outside the bench's range [0, 200] bar",
+    );
+    // The longest dead time (1 s) at the shortest step (1e-6 s) is the dead-time buffer's limit
+    // of 1e6 samples exactly: the plant's own check (its tests) cannot be reached from a file.
+    assert!(
+        parse(&format!(
+            "{V2}[bench]\ndt_s = 1e-6\n[brake]\ndead_time_s = 1.0\n"
+        ))
+        .is_ok()
+    );
+}
+
+#[test]
+fn implausible_values_are_warnings() {
     // A surface that starts after the run ends, and a slow record rate.
     let text = V2.replace("duration_s = 3.0", "duration_s = 3.0\nrecord_rate_hz = 5.0")
         + "[[surface]]\nfrom_s = 4.0\nroad = \"ice\"\n";
