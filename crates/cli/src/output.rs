@@ -246,7 +246,7 @@ impl OutputDir {
                     if !empty && !force {
                         bail!(
                             "{}: the folder is not empty and was not written by absbench (it has no {}); \
-                             choose another folder, or force writing into it",
+                             choose another folder, or give --force to write into it",
                             path.display(),
                             MANIFEST_NAME
                         );

@@ -220,6 +220,10 @@ pub(crate) fn simulate(
         }
     };
     let result = run_into(scenario, &mut o.trace, file.as_mut(), opts);
+    // A trace that could not be written (a full disk) stays under its `.partial` name: its last
+    // row may be torn. Otherwise the file is finished (a Parquet footer even after an
+    // interruption) and renamed into place.
+    let sink_failed = matches!(result, Err(SimError::Sink { .. }));
     let mut ended = match result {
         Ok(()) => (Status::Completed, None, None),
         Err(e) => {
@@ -232,6 +236,7 @@ pub(crate) fn simulate(
         }
     };
     if let Some(f) = file.take()
+        && !sink_failed
         && let Err(e) = f.close()
         && ended.0 != Status::Failed
     {

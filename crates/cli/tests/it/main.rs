@@ -2,6 +2,7 @@
 
 mod fis;
 mod output;
+mod robust;
 mod signals;
 mod sim;
 mod util;
