@@ -7,65 +7,21 @@ use absbench_plant::{
     Bench, BenchConfig, BrakeModel, FrictionCurve, HydraulicParams, Integrator, Range, Road,
     Schedule, SegmentStart, StepOutcome, SurfaceSchedule, SurfaceSegment, TabulatedCurve,
 };
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::Arc;
-
-struct Counting;
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<u64> = const { Cell::new(0) };
-    static LARGEST: Cell<usize> = const { Cell::new(0) };
-}
-
-fn note(size: usize) {
-    // `try_with`: the allocator may run while thread-locals are being torn down.
-    let _ = COUNTING.try_with(|on| {
-        if on.get() {
-            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
-            let _ = LARGEST.try_with(|c| c.set(c.get().max(size)));
-        }
-    });
-}
-
-// A global allocator is unsafe by nature; it only forwards to `System`.
-#[allow(unsafe_code)]
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note(layout.size());
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        note(layout.size());
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note(new_size);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use absbench_test_support::{
+    allocations_during as allocations_in, largest_allocation_during as largest_allocation_in,
+};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: absbench_test_support::CountingAlloc = absbench_test_support::CountingAlloc;
 
-/// The largest single allocation on this thread while `f` runs, bytes.
-fn largest_allocation_in(f: impl FnOnce()) -> usize {
-    LARGEST.with(|c| c.set(0));
-    allocations_in(f);
-    LARGEST.with(|c| c.get())
+#[test]
+fn the_counting_allocator_is_installed() {
+    let n = allocations_in(|| {
+        std::hint::black_box(Vec::<u8>::with_capacity(8));
+    });
+    assert_eq!(n, 1);
 }
-
-fn allocations_in(f: impl FnOnce()) -> u64 {
-    COUNT.with(|c| c.set(0));
-    COUNTING.with(|on| on.set(true));
-    f();
-    COUNTING.with(|on| on.set(false));
-    COUNT.with(|c| c.get())
-}
+use std::sync::Arc;
 
 fn busy_config(integrator: Integrator) -> BenchConfig {
     let table = TabulatedCurve::from_points(

@@ -11,7 +11,7 @@ use absbench_sim::{Channel, Trace};
 use parquet::column::reader::ColumnReader;
 use parquet::file::reader::{FileReader, SerializedFileReader};
 
-use crate::no_alloc::allocations_during;
+use absbench_test_support::allocations_during;
 
 /// A deterministic spread of values over many magnitudes and signs (xorshift).
 fn values(n: usize, seed: u64) -> Vec<f64> {
