@@ -1,4 +1,5 @@
-//! Validation, the precompiled evaluation plan and the hot path.
+//! The precompiled evaluation plan and the hot path (fuzzification, rule firing, implication
+//! and aggregation; defuzzification is in [`crate::defuzz`], validation in [`crate::validate`]).
 //!
 //! At load time every Mamdani output term (and its complement, for negated consequents) is
 //! sampled once on the output grid, so inference is a handful of min/max passes over small
@@ -7,100 +8,10 @@
 //! rounding is monotone), and only the samples where some fired term is non-zero are visited.
 //! Zero terms add exact zeros to the sums, so skipping them changes no bit of the result.
 
+use crate::defuzz::defuzz;
 use crate::{
     AggMethod, AndMethod, Connection, DefuzzMethod, FisParts, FisType, ImpMethod, OrMethod,
 };
-
-/// Checks a definition; the message names the first problem.
-pub(crate) fn validate(p: &FisParts) -> Result<(), String> {
-    let n_in = p.inputs.len();
-    let n_out = p.outputs.len();
-    let mamdani = p.kind == FisType::Mamdani;
-    if mamdani == p.defuzz_method.is_sugeno() {
-        return Err(format!(
-            "defuzzification method '{}' does not suit a {} system",
-            p.defuzz_method, p.kind
-        ));
-    }
-    for (what, vars) in [("input", &p.inputs), ("output", &p.outputs)] {
-        for v in vars.iter() {
-            let [lo, hi] = v.range;
-            if !lo.is_finite() || !hi.is_finite() {
-                return Err(format!(
-                    "{what} '{}': range bounds must be finite numbers",
-                    v.name
-                ));
-            }
-            if lo > hi {
-                return Err(format!(
-                    "{what} '{}': range [{lo} {hi}] has min > max",
-                    v.name
-                ));
-            }
-            for t in &v.terms {
-                let sugeno_out = what == "output" && !mamdani;
-                if t.mf.is_sugeno_output() != sugeno_out {
-                    return Err(if sugeno_out {
-                        format!(
-                            "output '{}' term '{}': a sugeno output term must be constant or linear, not {}",
-                            v.name,
-                            t.name,
-                            t.mf.type_name()
-                        )
-                    } else {
-                        format!(
-                            "{what} '{}' term '{}': {} is only allowed for sugeno outputs",
-                            v.name,
-                            t.name,
-                            t.mf.type_name()
-                        )
-                    });
-                }
-                let params = t.mf.params();
-                if let Err(e) = crate::MembershipFn::from_name(t.mf.type_name(), &params, n_in) {
-                    let msg = match e {
-                        crate::MfError::Unknown(n) => format!("unknown membership function '{n}'"),
-                        crate::MfError::Invalid(m) => m,
-                    };
-                    return Err(format!("{what} '{}' term '{}': {msg}", v.name, t.name));
-                }
-            }
-        }
-    }
-    for (i, r) in p.rules.iter().enumerate() {
-        let n = i + 1;
-        if r.antecedents.len() != n_in || r.consequents.len() != n_out {
-            return Err(format!(
-                "rule {n}: has {} antecedents and {} consequents, the system has {n_in} inputs and {n_out} outputs",
-                r.antecedents.len(),
-                r.consequents.len()
-            ));
-        }
-        if !(r.weight >= 0.0 && r.weight <= 1.0) {
-            return Err(format!("rule {n}: weight {} is not in [0, 1]", r.weight));
-        }
-        for (what, refs, vars) in [
-            ("input", &r.antecedents, &p.inputs),
-            ("output", &r.consequents, &p.outputs),
-        ] {
-            for (k, (&t, v)) in refs.iter().zip(vars.iter()).enumerate() {
-                let idx = t.unsigned_abs() as usize;
-                if idx > v.terms.len() {
-                    return Err(format!(
-                        "rule {n}: {what} {} ('{}') has no term {idx} (it has {})",
-                        k + 1,
-                        v.name,
-                        v.terms.len()
-                    ));
-                }
-                if what == "output" && t < 0 && !mamdani {
-                    return Err(format!("rule {n}: a sugeno consequent cannot be negated"));
-                }
-            }
-        }
-    }
-    Ok(())
-}
 
 /// No slot (a 0 consequent).
 const NONE: u32 = u32::MAX;
@@ -626,84 +537,6 @@ impl Plan {
     }
 }
 
-/// Defuzzifies the aggregated set `mu` sampled at `x` (the part of the grid where it may be
-/// non-zero; the rest is exactly 0). `mid` is the result for an empty set.
-fn defuzz(method: DefuzzMethod, x: &[f64], mu: &[f64], mid: f64) -> f64 {
-    match method {
-        DefuzzMethod::Centroid => {
-            let mut num = 0.0;
-            let mut den = 0.0;
-            for (&xi, &m) in x.iter().zip(mu) {
-                num += xi * m;
-                den += m;
-            }
-            if den == 0.0 { mid } else { num / den }
-        }
-        DefuzzMethod::Bisector => {
-            let mut total = 0.0;
-            for &m in mu {
-                total += m;
-            }
-            if total == 0.0 {
-                return mid;
-            }
-            let half = total / 2.0;
-            let mut acc = 0.0;
-            for (&xi, &m) in x.iter().zip(mu) {
-                acc += m;
-                if acc >= half {
-                    return xi;
-                }
-            }
-            x[x.len() - 1]
-        }
-        DefuzzMethod::Mom | DefuzzMethod::Som | DefuzzMethod::Lom => {
-            let mut max = 0.0f64;
-            for &m in mu {
-                if m > max {
-                    max = m;
-                }
-            }
-            if max == 0.0 {
-                return mid;
-            }
-            match method {
-                DefuzzMethod::Mom => {
-                    let mut sum = 0.0;
-                    let mut count = 0.0;
-                    for (&xi, &m) in x.iter().zip(mu) {
-                        if m == max {
-                            sum += xi;
-                            count += 1.0;
-                        }
-                    }
-                    sum / count
-                }
-                DefuzzMethod::Som => {
-                    let mut best = f64::NAN;
-                    for (&xi, &m) in x.iter().zip(mu) {
-                        if m == max && (best.is_nan() || xi.abs() < best.abs()) {
-                            best = xi;
-                        }
-                    }
-                    best
-                }
-                _ => {
-                    let mut best = f64::NAN;
-                    for (&xi, &m) in x.iter().zip(mu) {
-                        if m == max && (best.is_nan() || xi.abs() > best.abs()) {
-                            best = xi;
-                        }
-                    }
-                    best
-                }
-            }
-        }
-        // Not reachable for a validated Mamdani system; Sugeno never comes here.
-        DefuzzMethod::Wtaver | DefuzzMethod::Wtsum => mid,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -718,34 +551,5 @@ mod tests {
         let y = linspace(-2.0, 2.0, 5);
         assert_eq!(y, vec![-2.0, -1.0, 0.0, 1.0, 2.0]);
         assert_eq!(linspace(3.0, 3.0, 4), vec![3.0; 4]);
-    }
-
-    #[test]
-    fn defuzz_methods_on_a_plateau() {
-        let x = [-2.0, -1.0, 0.0, 1.0, 2.0, 3.0];
-        let mu = [0.0, 0.5, 1.0, 1.0, 1.0, 0.2];
-        assert_eq!(defuzz(DefuzzMethod::Mom, &x, &mu, 9.0), 1.0);
-        assert_eq!(defuzz(DefuzzMethod::Som, &x, &mu, 9.0), 0.0);
-        assert_eq!(defuzz(DefuzzMethod::Lom, &x, &mu, 9.0), 2.0);
-        // total 3.7, half 1.85: running sums 0, 0.5, 1.5, 2.5 -> x = 1.
-        assert_eq!(defuzz(DefuzzMethod::Bisector, &x, &mu, 9.0), 1.0);
-        let c = defuzz(DefuzzMethod::Centroid, &x, &mu, 9.0);
-        assert!((c - (-0.5 + 0.0 + 1.0 + 2.0 + 0.6) / 3.7).abs() < 1e-15);
-        let zero = [0.0; 6];
-        for m in [
-            DefuzzMethod::Centroid,
-            DefuzzMethod::Bisector,
-            DefuzzMethod::Som,
-        ] {
-            assert_eq!(defuzz(m, &x, &zero, 9.0), 9.0);
-        }
-    }
-
-    #[test]
-    fn som_lom_pick_by_absolute_value() {
-        let x = [-3.0, -1.0, 2.0];
-        let mu = [1.0, 1.0, 1.0];
-        assert_eq!(defuzz(DefuzzMethod::Som, &x, &mu, 0.0), -1.0);
-        assert_eq!(defuzz(DefuzzMethod::Lom, &x, &mu, 0.0), -3.0);
     }
 }

@@ -46,11 +46,13 @@
 //! # Ok::<(), absbench_fuzzy::FisError>(())
 //! ```
 
+mod defuzz;
 mod error;
 mod eval;
 mod method;
 mod mf;
 mod parse;
+mod validate;
 mod write;
 
 use std::path::Path;
@@ -162,7 +164,7 @@ impl Fis {
     /// the wrong number of entries, a term index out of range, a weight outside `[0, 1]`, a
     /// negated Sugeno consequent, or a defuzzification method that does not suit the type.
     pub fn new(parts: FisParts) -> Result<Self, FisError> {
-        eval::validate(&parts).map_err(FisError::Invalid)?;
+        validate::validate(&parts).map_err(FisError::Invalid)?;
         let plan = eval::Plan::build(&parts, DEFAULT_POINTS);
         Ok(Self {
             parts,
