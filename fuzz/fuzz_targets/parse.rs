@@ -1,5 +1,6 @@
 //! Feeds arbitrary bytes to the `.fis` reader (`Fis::parse_bytes`: UTF-8, Latin-1 or binary); whatever parses is evaluated (finite, infinite and
-//! NaN inputs) and must survive a write/parse round trip unchanged.
+//! NaN inputs; when no rule fires every output must be its midpoint) and must survive a
+//! write/parse round trip unchanged.
 #![no_main]
 
 use absbench_fuzzy::Fis;
@@ -20,6 +21,13 @@ fuzz_target!(|data: &[u8]| {
             .collect();
         assert_eq!(x.len(), n);
         fis.eval_into(&x, &mut scratch, &mut y);
+        // No rule fired: every output is its range's midpoint (MATLAB's convention).
+        if !v.is_nan() && !scratch.fired() {
+            assert_eq!(scratch.max_firing(), 0.0);
+            for (o, var) in y.iter().zip(fis.outputs()) {
+                assert_eq!(o.to_bits(), var.midpoint().to_bits(), "no rule fired");
+            }
+        }
         if fis.kind() == absbench_fuzzy::FisType::Mamdani && !v.is_nan() {
             for (o, var) in y.iter().zip(fis.outputs()) {
                 // A weighted mean of grid points: inside the range up to rounding.

@@ -136,8 +136,9 @@ pub(crate) struct Plan {
 
 /// Per-caller buffers for [`crate::Fis::eval_into`], made by [`crate::Fis::scratch`].
 ///
-/// (Rule firing strengths are not exposed: with max aggregation the evaluator keeps only the
-/// strength of each consequent.)
+/// After an evaluation it also tells whether any rule fired ([`Scratch::max_firing`],
+/// [`Scratch::fired`]). (Individual rule firing strengths are not exposed: with max aggregation
+/// the evaluator keeps only the strength of each consequent.)
 #[derive(Debug, Clone)]
 pub struct Scratch {
     degrees: Vec<f64>,
@@ -145,6 +146,7 @@ pub struct Scratch {
     strength: Vec<f64>,
     mu: Vec<f64>,
     active: Vec<u32>,
+    max_firing: f64,
 }
 
 impl Scratch {
@@ -153,6 +155,21 @@ impl Scratch {
     #[must_use]
     pub fn degrees(&self) -> &[f64] {
         &self.degrees
+    }
+
+    /// The largest rule firing strength (`weight · AND/OR(µ…)`) of the last evaluation: 0 when
+    /// no rule fired (every output is then the midpoint of its range), `NaN` when an input was
+    /// `NaN` (nothing was evaluated) or before the first evaluation. Costs nothing extra to read.
+    #[must_use]
+    pub fn max_firing(&self) -> f64 {
+        self.max_firing
+    }
+
+    /// Whether some rule fired (a strength above 0) in the last evaluation; `false` when none
+    /// did, when an input was `NaN`, and before the first evaluation.
+    #[must_use]
+    pub fn fired(&self) -> bool {
+        self.max_firing > 0.0
     }
 }
 
@@ -335,6 +352,7 @@ impl Plan {
             strength: vec![0.0; self.n_slots],
             mu: vec![0.0; self.points],
             active: vec![0; max_slots],
+            max_firing: f64::NAN,
         }
     }
 
@@ -348,6 +366,7 @@ impl Plan {
         );
         if inputs.iter().any(|x| x.is_nan()) {
             outputs.fill(f64::NAN);
+            s.max_firing = f64::NAN;
             return;
         }
         // 1. Fuzzify every input term once.
@@ -375,26 +394,32 @@ impl Plan {
             s.firing.fill(0.0);
         }
         let deg = &s.degrees[..];
+        // Rules never visited cannot fire (a 0 degree in a min or a product).
+        let mut max_firing = 0.0f64;
         for (d, &m) in deg.iter().enumerate() {
             if m != 0.0 {
                 let group = &self.keyed[self.key_start[d] as usize..self.key_start[d + 1] as usize];
                 for &r in group {
                     if self.crules[r as usize].need & !nonzero == 0 {
-                        self.fire(p, r as usize, deg, fast, &mut s.firing, &mut s.strength);
+                        let w = self.fire(p, r as usize, deg, fast, &mut s.firing, &mut s.strength);
+                        max_firing = if w > max_firing { w } else { max_firing };
                     }
                 }
             }
         }
         for &r in &self.unkeyed {
-            self.fire(p, r as usize, deg, fast, &mut s.firing, &mut s.strength);
+            let w = self.fire(p, r as usize, deg, fast, &mut s.firing, &mut s.strength);
+            max_firing = if w > max_firing { w } else { max_firing };
         }
+        s.max_firing = max_firing;
         match p.kind {
             FisType::Mamdani => self.mamdani(p, s, outputs),
             FisType::Sugeno => self.sugeno(p, inputs, s, outputs),
         }
     }
 
-    /// Evaluates rule `r`: its firing strength, and (fast path) the consequent strengths.
+    /// Evaluates rule `r`: its firing strength (returned), and (fast path) the consequent
+    /// strengths.
     #[inline(always)]
     fn fire(
         &self,
@@ -404,7 +429,7 @@ impl Plan {
         fast: bool,
         firing: &mut [f64],
         strength: &mut [f64],
-    ) {
+    ) -> f64 {
         let cr = self.crules[r];
         let codes = &self.ant[cr.start as usize..cr.end as usize];
         let acc = if cr.or {
@@ -422,6 +447,7 @@ impl Plan {
                 }
             }
         }
+        w
     }
 
     fn sugeno(&self, p: &FisParts, inputs: &[f64], s: &Scratch, outputs: &mut [f64]) {

@@ -69,6 +69,7 @@ fn eval_into_does_not_allocate() {
         // Warm-up (nothing lazy should exist, but be fair).
         fis.eval_into(&x, &mut scratch, &mut y);
         let before = allocs();
+        let mut fired = 0u32;
         for k in 0..10_000u32 {
             for (i, v) in fis.inputs().iter().enumerate() {
                 let t = f64::from((k * 7919 + i as u32 * 104_729) % 1000) / 999.0;
@@ -80,8 +81,15 @@ fn eval_into_does_not_allocate() {
             }
             fis.eval_into(&x, &mut scratch, &mut y);
             std::hint::black_box(&y);
+            // The status path (did any rule fire?) is read after every evaluation too.
+            fired += u32::from(scratch.fired());
+            std::hint::black_box(scratch.max_firing());
         }
         assert_eq!(allocs() - before, 0, "{stem}: eval_into allocated");
+        assert!(
+            fired > 0 || stem == "no_rule_fired",
+            "{stem}: no rule ever fired"
+        );
     }
     // The counter works (so the test can fail).
     let before = allocs();

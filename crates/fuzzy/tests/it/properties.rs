@@ -83,6 +83,60 @@ fn no_rule_fired_gives_the_midpoint() {
 }
 
 #[test]
+fn the_scratch_says_whether_a_rule_fired() {
+    let fis = fixture("no_rule_fired");
+    let mut s = fis.scratch();
+    assert!(
+        !s.fired() && s.max_firing().is_nan(),
+        "before any evaluation"
+    );
+    let mut y = [0.0; 2];
+    fis.eval_into(&[5.0, 5.0], &mut s, &mut y);
+    assert_eq!((s.fired(), s.max_firing()), (false, 0.0));
+    // x = 3 is the peak of 'a', y = 3 inside the plateau of 'c': rule 1 fires at 1.
+    fis.eval_into(&[3.0, 3.0], &mut s, &mut y);
+    assert_eq!((s.fired(), s.max_firing()), (true, 1.0));
+    // x = 7.5: 'b' at 0.5; rule 2 (min with 'c' = 0 at y = 9) does not fire, rule 3 fires at
+    // weight 0.5 · 0.5.
+    fis.eval_into(&[7.5, 9.0], &mut s, &mut y);
+    assert_eq!(s.max_firing(), 0.25);
+    fis.eval_into(&[f64::NAN, 3.0], &mut s, &mut y);
+    assert!(!s.fired() && s.max_firing().is_nan(), "NaN input");
+}
+
+/// The firing strength of every rule, computed naively from the public definition.
+fn naive_max_firing(fis: &Fis, x: &[f64]) -> f64 {
+    let p = fis.parts();
+    let mut max = 0.0f64;
+    for r in &p.rules {
+        let mut acc: f64 = if r.connection == Connection::And {
+            1.0
+        } else {
+            0.0
+        };
+        for (j, &t) in r.antecedents.iter().enumerate() {
+            if t == 0 {
+                continue;
+            }
+            let m = p.inputs[j].terms[t.unsigned_abs() as usize - 1]
+                .mf
+                .eval(x[j]);
+            let m = if m.is_nan() { 0.0 } else { m };
+            let d = if t < 0 { 1.0 - m } else { m };
+            acc = match (r.connection, p.and_method, p.or_method) {
+                (Connection::And, AndMethod::Min, _) => acc.min(d),
+                (Connection::And, AndMethod::Prod, _) => acc * d,
+                (Connection::Or, _, OrMethod::Max) => acc.max(d),
+                (Connection::Or, _, OrMethod::Probor) => acc + d - acc * d,
+                (Connection::Or, _, OrMethod::Sum) => acc + d,
+            };
+        }
+        max = max.max(r.weight * acc);
+    }
+    max
+}
+
+#[test]
 fn shared_across_threads_gives_identical_bits() {
     let fis = Arc::new(fixture("bench_35rules"));
     let serial: Vec<f64> = (0..200)
@@ -270,6 +324,22 @@ proptest! {
             }
         } else {
             prop_assert!(y.iter().all(|v| v.is_finite()));
+        }
+    }
+
+    #[test]
+    fn max_firing_is_the_largest_rule_strength(fis in arb_fis(), x in proptest::collection::vec(-2.0..3.0f64, 3)) {
+        let x = &x[..fis.inputs().len()];
+        let mut s = fis.scratch();
+        let mut y = vec![0.0; fis.outputs().len()];
+        fis.eval_into(x, &mut s, &mut y);
+        let want = naive_max_firing(&fis, x);
+        prop_assert!((s.max_firing() - want).abs() <= 1e-15, "{} vs {}", s.max_firing(), want);
+        prop_assert_eq!(s.fired(), want > 0.0);
+        if !s.fired() {
+            for (v, o) in y.iter().zip(fis.outputs()) {
+                prop_assert_eq!(*v, o.midpoint(), "no rule fired: the midpoint");
+            }
         }
     }
 
