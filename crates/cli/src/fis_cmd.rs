@@ -15,15 +15,26 @@ use clap::Subcommand;
 /// `absbench fis` subcommands.
 #[derive(Debug, Subcommand)]
 pub enum FisCommand {
-    /// Evaluate a .fis file on input rows (from --input or stdin); prints one line of
-    /// tab-separated outputs per row.
+    /// Evaluate a .fis file on input rows (from --values, --input-file or stdin); prints one
+    /// line of tab-separated outputs per row. Warns on stderr about inputs outside their
+    /// variable's range (evaluated as they are, as MATLAB's evalfis does), NaN inputs and rows
+    /// where no rule fired.
     Eval {
         /// The MATLAB .fis file.
         file: PathBuf,
-        /// Input rows: one row per evaluation, one value per input, separated by tabs, spaces or
-        /// commas; `#` starts a comment. Reads stdin when omitted.
-        #[arg(long, value_name = "ROWS")]
-        input: Option<PathBuf>,
+        /// One row of input values, one per input, separated by spaces or commas, e.g.
+        /// `--values "0.05 0.01"`; `;` separates rows, and the option may be repeated.
+        #[arg(
+            long,
+            value_name = "VALUES",
+            allow_hyphen_values = true,
+            conflicts_with = "input_file"
+        )]
+        values: Vec<String>,
+        /// A file of input rows: one row per evaluation, one value per input, separated by
+        /// tabs, spaces or commas; `#` starts a comment. (`--input` is the old spelling.)
+        #[arg(long = "input-file", alias = "input", value_name = "PATH")]
+        input_file: Option<PathBuf>,
         /// Number of output samples for Mamdani defuzzification (MATLAB's default: 101).
         #[arg(long, value_name = "N", default_value_t = absbench_fuzzy::DEFAULT_POINTS)]
         points: usize,
@@ -75,9 +86,17 @@ pub fn run(cmd: FisCommand) -> Result<ExitCode> {
     match cmd {
         FisCommand::Eval {
             file,
-            input,
+            values,
+            input_file,
             points,
-        } => eval(&file, input.as_deref(), points),
+        } => {
+            let rows = match (values.is_empty(), input_file) {
+                (false, _) => Rows::Values(values),
+                (true, Some(p)) => Rows::File(p),
+                (true, None) => Rows::Stdin,
+            };
+            eval(&file, rows, points)
+        }
         FisCommand::Check { file } => check(&file),
         FisCommand::Surface {
             file,
@@ -135,27 +154,169 @@ fn parse_row(line: &str, out: &mut Vec<f64>) -> std::result::Result<bool, String
     Ok(!out.is_empty())
 }
 
-fn eval(file: &Path, input: Option<&Path>, points: usize) -> Result<ExitCode> {
-    let fis = load(file, points)?;
-    let (name, reader): (String, Box<dyn BufRead>) = match input {
-        Some(p) => {
-            let f = std::fs::File::open(p)
-                .with_context(|| format!("{}: cannot open input rows", p.display()))?;
-            (
-                p.display().to_string(),
-                Box::new(std::io::BufReader::new(f)),
-            )
+/// Where `fis eval` takes its input rows from.
+enum Rows {
+    /// `--values` (each may hold several `;`-separated rows).
+    Values(Vec<String>),
+    /// `--input-file`.
+    File(PathBuf),
+    /// Standard input.
+    Stdin,
+}
+
+/// Warnings of `fis eval` on stderr, MATLAB `evalfis` style; after [`Warnings::MAX`] only
+/// counted, with a summary at the end.
+#[derive(Default)]
+struct Warnings {
+    count: usize,
+}
+
+impl Warnings {
+    const MAX: usize = 20;
+
+    fn warn(&mut self, msg: std::fmt::Arguments<'_>) {
+        self.count += 1;
+        if self.count <= Self::MAX {
+            eprintln!("warning: {msg}");
         }
-        None => ("<stdin>".to_string(), Box::new(std::io::stdin().lock())),
-    };
-    let n_in = fis.inputs().len();
-    let mut scratch = fis.scratch();
-    let mut y = vec![0.0; fis.outputs().len()];
-    let mut row = Vec::with_capacity(n_in);
+    }
+
+    /// Checks one row before evaluation: NaN inputs, inputs outside their variable's range.
+    fn check_row(&mut self, at: &str, fis: &Fis, row: &[f64]) {
+        for (k, (&x, v)) in row.iter().zip(fis.inputs()).enumerate() {
+            let [lo, hi] = v.range;
+            if x.is_nan() {
+                self.warn(format_args!(
+                    "{at}: input {} '{}' is NaN: every output is NaN",
+                    k + 1,
+                    v.name
+                ));
+            } else if x < lo || x > hi {
+                self.warn(format_args!(
+                    "{at}: input {} '{}' = {} is outside its range [{} {}]; evaluated as it is, as MATLAB's evalfis does",
+                    k + 1,
+                    v.name,
+                    fmt_num(x),
+                    fmt_num(lo),
+                    fmt_num(hi)
+                ));
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if self.count > Self::MAX {
+            eprintln!(
+                "warning: {} more warnings not shown ({} in all)",
+                self.count - Self::MAX,
+                self.count
+            );
+        }
+    }
+}
+
+/// The evaluation loop of `fis eval`, one row at a time.
+struct Evaluator<'a, W: Write> {
+    fis: &'a Fis,
+    file: &'a Path,
+    scratch: absbench_fuzzy::Scratch,
+    y: Vec<f64>,
+    out: W,
+    warnings: Warnings,
+}
+
+impl<W: Write> Evaluator<'_, W> {
+    /// Evaluates one parsed row; `at` names it in messages (`FILE: line N`, `--values row K`).
+    fn row(&mut self, at: &str, row: &[f64]) -> Result<()> {
+        let n_in = self.fis.inputs().len();
+        if row.len() != n_in {
+            bail!(
+                "{at}: expected {n_in} value{} (one per input of {}), found {}",
+                if n_in == 1 { "" } else { "s" },
+                self.file.display(),
+                row.len()
+            );
+        }
+        self.warnings.check_row(at, self.fis, row);
+        self.fis.eval_into(row, &mut self.scratch, &mut self.y);
+        if !row.iter().any(|x| x.is_nan()) && !self.scratch.fired() {
+            self.warnings.warn(format_args!(
+                "{at}: no rule fired; every output is the midpoint of its range"
+            ));
+        }
+        let text: Vec<String> = self.y.iter().map(|&v| fmt_num(v)).collect();
+        writeln!(self.out, "{}", text.join("\t")).context("writing to stdout")?;
+        Ok(())
+    }
+}
+
+fn eval(file: &Path, rows: Rows, points: usize) -> Result<ExitCode> {
+    let fis = load(file, points)?;
     let stdout = std::io::stdout();
-    let mut w = BufWriter::new(stdout.lock());
+    let mut ev = Evaluator {
+        fis: &fis,
+        file,
+        scratch: fis.scratch(),
+        y: vec![0.0; fis.outputs().len()],
+        out: BufWriter::new(stdout.lock()),
+        warnings: Warnings::default(),
+    };
+    let mut row = Vec::with_capacity(fis.inputs().len());
+    let result = match rows {
+        Rows::Values(values) => eval_values(&mut ev, &values, &mut row),
+        Rows::File(p) => match std::fs::File::open(&p) {
+            Ok(f) => eval_lines(
+                &mut ev,
+                &p.display().to_string(),
+                std::io::BufReader::new(f),
+                &mut row,
+            ),
+            // The OS error once: anyhow prints the source after the context.
+            Err(e) => Err(anyhow::Error::new(e)
+                .context(format!("{}: cannot open the input rows", p.display()))),
+        },
+        Rows::Stdin => eval_lines(&mut ev, "<stdin>", std::io::stdin().lock(), &mut row),
+    };
+    ev.warnings.finish();
+    result?;
+    ev.out.flush().context("writing to stdout")?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Rows from `--values`: each value may hold several rows separated by `;`.
+fn eval_values<W: Write>(
+    ev: &mut Evaluator<'_, W>,
+    values: &[String],
+    row: &mut Vec<f64>,
+) -> Result<()> {
+    let mut k = 0usize;
+    for v in values {
+        for part in v.split(';') {
+            if part.trim().is_empty() {
+                continue;
+            }
+            k += 1;
+            let at = format!("--values row {k}");
+            if let Err(msg) = parse_row(part, row) {
+                bail!("{at} ('{}'): {msg}", part.trim());
+            }
+            ev.row(&at, row)?;
+        }
+    }
+    if k == 0 {
+        bail!("--values: no values given (expected e.g. --values \"0.05 0.01\")");
+    }
+    Ok(())
+}
+
+/// Rows from a file or stdin, one per line.
+fn eval_lines<W: Write>(
+    ev: &mut Evaluator<'_, W>,
+    name: &str,
+    mut reader: impl BufRead,
+    row: &mut Vec<f64>,
+) -> Result<()> {
     let mut line = Vec::new();
-    let mut reader = reader;
     let mut n = 0usize;
     loop {
         line.clear();
@@ -163,30 +324,18 @@ fn eval(file: &Path, input: Option<&Path>, points: usize) -> Result<ExitCode> {
             .read_until(b'\n', &mut line)
             .with_context(|| format!("{name}: cannot read"))?;
         if got == 0 {
-            break;
+            return Ok(());
         }
         n += 1;
         let text = std::str::from_utf8(&line)
             .map_err(|_| anyhow::anyhow!("{name}: line {n}: not text (invalid utf-8)"))?;
-        match parse_row(text, &mut row) {
+        match parse_row(text, row) {
             Err(msg) => bail!("{name}: line {n}: {msg}"),
             Ok(false) => continue,
             Ok(true) => {}
         }
-        if row.len() != n_in {
-            bail!(
-                "{name}: line {n}: expected {n_in} value{} (one per input of {}), found {}",
-                if n_in == 1 { "" } else { "s" },
-                file.display(),
-                row.len()
-            );
-        }
-        fis.eval_into(&row, &mut scratch, &mut y);
-        let text: Vec<String> = y.iter().map(|&v| fmt_num(v)).collect();
-        writeln!(w, "{}", text.join("\t")).context("writing to stdout")?;
+        ev.row(&format!("{name}: line {n}"), row)?;
     }
-    w.flush().context("writing to stdout")?;
-    Ok(ExitCode::SUCCESS)
 }
 
 fn check(file: &Path) -> Result<ExitCode> {

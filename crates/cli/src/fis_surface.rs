@@ -7,8 +7,9 @@ use std::process::ExitCode;
 
 use absbench_fuzzy::Fis;
 use anyhow::{Context, Result, bail};
-use plotters::coord::Shift;
+use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::fmt_num;
 
@@ -134,8 +135,25 @@ pub fn run(
         }
     }
     let csv_path = out.with_extension("csv");
-    std::fs::write(&csv_path, csv)
-        .with_context(|| format!("{}: cannot write", csv_path.display()))?;
+    // Both files go to the picture's folder: say so once, naming both, before writing either.
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty())
+        && !dir.is_dir()
+    {
+        bail!(
+            "--out {}: folder {} does not exist; nothing written (the picture {} and its grid {} go there)",
+            out.display(),
+            dir.display(),
+            out.display(),
+            csv_path.display()
+        );
+    }
+    std::fs::write(&csv_path, csv).with_context(|| {
+        format!(
+            "{}: cannot write the grid (the picture {} was not drawn)",
+            csv_path.display(),
+            out.display()
+        )
+    })?;
     let title = format!(
         "{}: {} over {} and {}",
         fis.name(),
@@ -143,12 +161,24 @@ pub fn run(
         vi.name,
         vj.name
     );
+    let others: Vec<String> = fis
+        .inputs()
+        .iter()
+        .enumerate()
+        .filter(|&(k, _)| k + 1 != i && k + 1 != j)
+        .map(|(_, v)| format!("{} = {}", v.name, fmt_num(v.midpoint())))
+        .collect();
     let plot = Plot {
         xs: &xs,
         zs: &zs,
         values: &values,
         title: &title,
-        names: [&vi.name, &vj.name, &vo.name],
+        labels: [
+            axis_label(&vi.name),
+            axis_label(&vj.name),
+            axis_label(&vo.name),
+        ],
+        others: &others,
     };
     let size = (1000, 760);
     let res = if svg {
@@ -156,7 +186,13 @@ pub fn run(
     } else {
         plot.draw(BitMapBackend::new(out, size).into_drawing_area())
     };
-    res.with_context(|| format!("{}: cannot draw", out.display()))?;
+    res.with_context(|| {
+        format!(
+            "{}: cannot draw the picture (the grid {} was written)",
+            out.display(),
+            csv_path.display()
+        )
+    })?;
     println!("wrote {} and {}", out.display(), csv_path.display());
     Ok(ExitCode::SUCCESS)
 }
@@ -169,12 +205,52 @@ fn csv_field(s: &str) -> String {
     }
 }
 
+/// Unit suffixes of variable names (the workspace's convention, `belt_speed_mps`) and the unit
+/// they stand for. A `.fis` file has no unit field, so the name is all there is.
+const UNIT_SUFFIXES: [(&str, &str); 14] = [
+    ("_rad_s2", "rad/s²"),
+    ("_rad_s", "rad/s"),
+    ("_per_s", "1/s"),
+    ("_mps2", "m/s²"),
+    ("_mps", "m/s"),
+    ("_kmh", "km/h"),
+    ("_bar", "bar"),
+    ("_pa", "Pa"),
+    ("_nm", "N·m"),
+    ("_rad", "rad"),
+    ("_n", "N"),
+    ("_m", "m"),
+    ("_s", "s"),
+    ("_pct", "%"),
+];
+
+/// An axis label: the variable's name, followed by its unit in brackets when the name ends in a
+/// known unit suffix (`belt_speed_mps` → `belt_speed_mps [m/s]`); otherwise the name alone.
+fn axis_label(name: &str) -> String {
+    let lower = name.to_ascii_lowercase();
+    UNIT_SUFFIXES
+        .iter()
+        .find(|(suffix, _)| lower.len() > suffix.len() && lower.ends_with(suffix))
+        .map_or_else(|| name.to_string(), |(_, unit)| format!("{name} [{unit}]"))
+}
+
+/// A tick label: up to 4 significant decimals, no `-0`.
+fn tick(v: f64, span: f64) -> String {
+    let v = if v.abs() <= 1e-9 * span.abs() { 0.0 } else { v };
+    let s = format!("{v:.4}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.into() }
+}
+
 struct Plot<'a> {
     xs: &'a [f64],
     zs: &'a [f64],
     values: &'a [f64],
     title: &'a str,
-    names: [&'a str; 3],
+    /// Axis titles: the two inputs, then the output (vertical axis and colour bar).
+    labels: [String; 3],
+    /// The other inputs and the values they are held at.
+    others: &'a [String],
 }
 
 impl Plot<'_> {
@@ -204,6 +280,8 @@ impl Plot<'_> {
         let mut chart = ChartBuilder::on(&root)
             .caption(self.title, ("sans-serif", 26))
             .margin(24)
+            .margin_right(150)
+            .margin_bottom(60)
             .build_cartesian_3d(x0..x1, lo..hi, z0..z1)
             .map_err(e)?;
         chart.with_projection(|mut p| {
@@ -212,11 +290,18 @@ impl Plot<'_> {
             p.scale = 0.78;
             p.into_matrix()
         });
+        let (sx, sy, sz) = (x1 - x0, hi - lo, z1 - z0);
+        let fx = move |v: &f64| tick(*v, sx);
+        let fy = move |v: &f64| tick(*v, sy);
+        let fz = move |v: &f64| tick(*v, sz);
         chart
             .configure_axes()
             .light_grid_style(BLACK.mix(0.12))
             .max_light_lines(4)
             .label_style(("sans-serif", 15))
+            .x_formatter(&fx)
+            .y_formatter(&fy)
+            .z_formatter(&fz)
             .draw()
             .map_err(e)?;
         // Quads, drawn far to near (painter's algorithm).
@@ -256,18 +341,113 @@ impl Plot<'_> {
                 PathElement::new(v, BLACK.mix(0.35).stroke_width(1))
             }))
             .map_err(e)?;
-        let legend = format!(
-            "axes: {} (left), {} (right), vertical: {} (from {:.4} to {:.4})",
-            self.names[0], self.names[1], self.names[2], lo, hi
-        );
-        let (_, h) = root.dim_in_pixel();
+        // Axis titles, placed outside the box next to the edges that carry the ticks: the lowest
+        // bottom edge along each horizontal axis, and the leftmost vertical edge.
+        let spec = chart.as_coord_spec();
+        let px = |x: f64, y: f64, z: f64| spec.translate(&(x, y, z));
+        let (xm, zm) = ((x0 + x1) / 2.0, (z0 + z1) / 2.0);
+        let centre = px(xm, lo, zm);
+        let lowest = |a: (i32, i32), b: (i32, i32)| if a.1 >= b.1 { a } else { b };
+        let x_edge = lowest(px(xm, lo, z0), px(xm, lo, z1));
+        let z_edge = lowest(px(x0, lo, zm), px(x1, lo, zm));
+        let corners = [
+            px(x0, hi, z0),
+            px(x0, hi, z1),
+            px(x1, hi, z0),
+            px(x1, hi, z1),
+        ];
+        let top_left = corners.into_iter().min_by_key(|c| c.0).unwrap_or((24, 80));
+        let font = ("sans-serif", 18).into_font().color(&BLACK);
+        let centred = font.pos(Pos::new(HPos::Center, VPos::Center));
+        let outward = |edge: (i32, i32), dist: f64| {
+            let (dx, dy) = (f64::from(edge.0 - centre.0), f64::from(edge.1 - centre.1));
+            let n = dx.hypot(dy).max(1.0);
+            (
+                edge.0 + (dx / n * dist) as i32,
+                edge.1 + (dy / n * dist) as i32,
+            )
+        };
         root.draw(&Text::new(
-            legend,
-            (24, h as i32 - 30),
-            ("sans-serif", 17).into_font().color(&BLACK),
+            self.labels[0].clone(),
+            outward(x_edge, 78.0),
+            centred.clone(),
         ))
         .map_err(e)?;
+        root.draw(&Text::new(
+            self.labels[1].clone(),
+            outward(z_edge, 78.0),
+            centred.clone(),
+        ))
+        .map_err(e)?;
+        root.draw(&Text::new(
+            self.labels[2].clone(),
+            (top_left.0, top_left.1 - 28),
+            centred.clone(),
+        ))
+        .map_err(e)?;
+        // The colour bar: the output's colour scale, with its name and range.
+        let (w, h) = root.dim_in_pixel();
+        let (bar_x, bar_w) = (w as i32 - 70, 22);
+        let (bar_top, bar_bottom) = (150, h as i32 - 190);
+        let span = f64::from(bar_bottom - bar_top);
+        for y in bar_top..=bar_bottom {
+            let t = f64::from(bar_bottom - y) / span;
+            root.draw(&Rectangle::new(
+                [(bar_x, y), (bar_x + bar_w, y + 1)],
+                colour(t).filled(),
+            ))
+            .map_err(e)?;
+        }
+        root.draw(&Rectangle::new(
+            [(bar_x, bar_top), (bar_x + bar_w, bar_bottom)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(e)?;
+        let right = ("sans-serif", 15)
+            .into_font()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Right, VPos::Center));
+        for (t, v) in [(0.0, lo), (0.5, (lo + hi) / 2.0), (1.0, hi)] {
+            let y = bar_bottom - (span * t) as i32;
+            root.draw(&Text::new(tick(v, hi - lo), (bar_x - 6, y), right.clone()))
+                .map_err(e)?;
+        }
+        let bar_title = ("sans-serif", 16)
+            .into_font()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Right, VPos::Bottom));
+        root.draw(&Text::new(
+            self.labels[2].clone(),
+            (bar_x + bar_w, bar_top - 12),
+            bar_title,
+        ))
+        .map_err(e)?;
+        if !self.others.is_empty() {
+            root.draw(&Text::new(
+                format!("other inputs held at mid-range: {}", self.others.join(", ")),
+                (24, h as i32 - 30),
+                ("sans-serif", 15).into_font().color(&BLACK),
+            ))
+            .map_err(e)?;
+        }
         root.present().map_err(e)?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_show_the_unit_of_a_suffix() {
+        assert_eq!(axis_label("belt_speed_mps"), "belt_speed_mps [m/s]");
+        assert_eq!(axis_label("accel_mps2"), "accel_mps2 [m/s²]");
+        assert_eq!(axis_label("Pressure_BAR"), "Pressure_BAR [bar]");
+        assert_eq!(axis_label("slip"), "slip");
+        assert_eq!(axis_label("_s"), "_s", "a suffix alone is a name");
+        assert_eq!(tick(-1e-17, 84.0), "0");
+        assert_eq!(tick(0.25, 1.0), "0.25");
+        assert_eq!(tick(80.0, 84.0), "80");
     }
 }

@@ -44,8 +44,10 @@ pub enum FisError {
     /// A number of output samples outside `2..=1_000_000`.
     #[error("number of output points must be in 2..=1000000, got {0}")]
     Points(usize),
-    /// The file could not be read.
-    #[error("{}: cannot read file: {source}", path.display())]
+    /// The file could not be read. The message names the file; the OS error is the
+    /// [`std::error::Error::source`] (printed after it by error reporters such as `anyhow`'s
+    /// `{:#}`), so that it is not printed twice.
+    #[error("{}: cannot read file", path.display())]
     Io {
         /// The file.
         path: PathBuf,

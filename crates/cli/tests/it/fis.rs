@@ -290,3 +290,219 @@ fn wrong_number_of_values_in_a_row() {
         "{stderr}"
     );
 }
+
+fn pressure_fis() -> PathBuf {
+    repo_root().join("crates/control/fis/pressure.fis")
+}
+
+#[test]
+fn eval_values_rows_on_the_command_line() {
+    let f = pressure_fis();
+    // The same three rows from a file, from repeated --values, and from one `;`-separated value.
+    let dir = tempfile::tempdir().unwrap();
+    let rows = dir.path().join("rows.txt");
+    std::fs::write(&rows, "0.05 0.01\n-0.05 0.01\n0 0\n").unwrap();
+    let mut outs = Vec::new();
+    for args in [
+        vec!["--input-file", rows.to_str().unwrap()],
+        vec!["--input", rows.to_str().unwrap()],
+        vec![
+            "--values",
+            "0.05 0.01",
+            "--values",
+            "-0.05,0.01",
+            "--values",
+            "0 0",
+        ],
+        vec!["--values", "0.05 0.01; -0.05, 0.01;0 0;"],
+    ] {
+        let (out, stdout, stderr) = run(absbench().args(["fis", "eval"]).arg(&f).args(&args));
+        assert!(out.status.success(), "{args:?}: {stderr}");
+        assert!(stderr.is_empty(), "{args:?}: no warning expected: {stderr}");
+        assert_eq!(stdout.lines().count(), 3, "{args:?}: {stdout}");
+        outs.push(stdout);
+    }
+    assert!(outs.iter().all(|o| *o == outs[0]), "{outs:?}");
+    // Bad rows name the row.
+    let (out, _, stderr) = run(absbench()
+        .args(["fis", "eval"])
+        .arg(&f)
+        .args(["--values", "0 0; 0.1"]));
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr.contains("--values row 2: expected 2 values"),
+        "{stderr}"
+    );
+    let (out, _, stderr) = run(absbench()
+        .args(["fis", "eval"])
+        .arg(&f)
+        .args(["--values", "0 zero"]));
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr.contains("--values row 1 ('0 zero'): 'zero' is not a number"),
+        "{stderr}"
+    );
+    // Rows come from one place only.
+    let (out, _, stderr) = run(absbench()
+        .args(["fis", "eval"])
+        .arg(&f)
+        .args(["--values", "0 0", "--input-file"])
+        .arg(&rows));
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("cannot be used with"), "{stderr}");
+}
+
+#[test]
+fn eval_warns_like_evalfis_and_evaluates_as_it_is() {
+    let f = pressure_fis();
+    let (out, stdout, stderr) = run(absbench()
+        .args(["fis", "eval"])
+        .arg(&f)
+        .args(["--values", "-1.5 0.5; nan 0; 0.3 0"]));
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains(
+            "warning: --values row 1: input 1 'error' = -1.5 is outside its range [-1 0.3]"
+        ),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("warning: --values row 2: input 1 'error' is NaN"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("row 3"), "in range, no warning: {stderr}");
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines[1], "NaN");
+    // Not clamped: the same number as the library gives for the value itself.
+    let fis = absbench_fuzzy::Fis::from_path(&f).unwrap();
+    let want = fmt(fis.eval(&[-1.5, 0.5])[0]);
+    assert_eq!(lines[0], want);
+    // No rule fired: the warning, and the midpoint (the rows of a file name their line).
+    let (status, stdout, stderr) = stdin_run(
+        &["fis", "eval", fixture("no_rule_fired").to_str().unwrap()],
+        "3 3\n5 5\n",
+    );
+    assert!(status.success(), "{stderr}");
+    assert_eq!(stdout.lines().nth(1), Some("2\t15"));
+    assert!(
+        stderr.contains("warning: <stdin>: line 2: no rule fired"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("line 1"), "{stderr}");
+    // Many warnings: the first 20, then a count.
+    let rows = "9 9\n".repeat(30);
+    let (status, _, stderr) = stdin_run(&["fis", "eval", f.to_str().unwrap()], &rows);
+    assert!(status.success(), "{stderr}");
+    assert_eq!(
+        stderr
+            .lines()
+            .filter(|l| l.starts_with("warning: <stdin>"))
+            .count(),
+        20
+    );
+    assert!(
+        stderr.contains("more warnings not shown (90 in all)"),
+        "{stderr}"
+    );
+}
+
+/// Round-trip text of a number, as `fis eval` prints it.
+fn fmt(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && a.is_finite() && !(1e-5..1e16).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+#[test]
+fn a_missing_file_names_the_os_error_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let nope = dir.path().join("nope.fis");
+    let png = dir.path().join("s.png");
+    for args in [
+        vec!["eval", nope.to_str().unwrap(), "--values", "0 0"],
+        vec!["check", nope.to_str().unwrap()],
+        vec![
+            "surface",
+            nope.to_str().unwrap(),
+            "--out",
+            png.to_str().unwrap(),
+        ],
+        vec!["bench", nope.to_str().unwrap()],
+    ] {
+        let (out, _, stderr) = run(absbench().arg("fis").args(&args).stdin(Stdio::null()));
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert_eq!(
+            stderr.matches("No such file").count(),
+            1,
+            "{args:?}: {stderr}"
+        );
+        assert!(stderr.contains("nope.fis: cannot read file"), "{stderr}");
+    }
+    let rows = dir.path().join("rows.txt");
+    let (out, _, stderr) = run(absbench()
+        .args(["fis", "eval"])
+        .arg(pressure_fis())
+        .arg("--input-file")
+        .arg(&rows));
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(stderr.matches("No such file").count(), 1, "{stderr}");
+    assert!(stderr.contains("rows.txt: cannot open"), "{stderr}");
+}
+
+#[test]
+fn surface_names_every_path_when_the_folder_is_missing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("no/such/dir/s.png");
+    let (o, _, stderr) = run(absbench()
+        .args(["fis", "surface"])
+        .arg(pressure_fis())
+        .arg("--out")
+        .arg(&out));
+    assert_eq!(o.status.code(), Some(2));
+    for p in [
+        out.clone(),
+        out.with_extension("csv"),
+        out.parent().unwrap().into(),
+    ] {
+        assert!(
+            stderr.contains(&p.display().to_string()),
+            "{} not named in {stderr}",
+            p.display()
+        );
+    }
+    assert!(stderr.contains("does not exist"), "{stderr}");
+    assert!(!dir.path().join("no").exists());
+}
+
+#[test]
+fn surface_labels_the_axes_with_names_and_units() {
+    let text = std::fs::read_to_string(pressure_fis())
+        .unwrap()
+        .replace("Name='error'", "Name='belt_speed_mps'")
+        .replace("Name='pressure'\nRange", "Name='command_bar'\nRange");
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("units.fis");
+    std::fs::write(&f, text).unwrap();
+    let out = dir.path().join("s.svg");
+    let (o, _, stderr) = run(absbench()
+        .args(["fis", "surface"])
+        .arg(&f)
+        .arg("--out")
+        .arg(&out)
+        .args(["--grid", "6"]));
+    assert!(o.status.success(), "{stderr}");
+    // The SVG backend writes each text on a line of its own.
+    let svg = std::fs::read_to_string(&out).unwrap();
+    // Axis titles: the names, with the unit their suffix stands for; the output on the vertical
+    // axis and on the colour bar.
+    assert!(svg.contains("\nbelt_speed_mps [m/s]\n"), "x axis title");
+    assert!(svg.contains("\nderror\n"), "z axis title: the name alone");
+    assert_eq!(
+        svg.matches("\ncommand_bar [bar]\n").count(),
+        2,
+        "vertical axis and colour bar"
+    );
+}
