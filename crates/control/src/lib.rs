@@ -54,6 +54,7 @@
 pub mod baseline;
 mod error;
 pub mod estimate;
+mod fis_role;
 mod fuzzy_block;
 pub mod input;
 mod model;

@@ -8,6 +8,7 @@ use absbench_fuzzy::Fis;
 use crate::baseline::SlipRateCap;
 use crate::error::{ControlError, check_non_negative, check_positive, check_range};
 use crate::estimate::{Observer, ObserverParams, RlsVariant};
+use crate::fis_role::Role;
 use crate::fuzzy_block::FuzzyBlock;
 use crate::input::InputGuard;
 use crate::model::BenchModel;
@@ -306,7 +307,8 @@ impl PaperFuzzy {
     ///
     /// [`ControlError::InvalidParam`] for a bad parameter, [`ControlError::FisLoad`] for a file
     /// that cannot be read or parsed (the message names the file and the line),
-    /// [`ControlError::FisShape`] for a file without exactly two inputs and one output.
+    /// [`ControlError::FisShape`] for a file that does not fit its block's role (two inputs, one
+    /// output, ranges: see the crate README).
     pub fn new(params: &PaperFuzzyParams) -> Result<Self, ControlError> {
         params.validate()?;
         let (road_text, road_name) = match params.road_input {
@@ -320,13 +322,13 @@ impl PaperFuzzy {
             params.road_fis.as_deref(),
             road_text,
             road_name,
-            "road-type",
+            Role::RoadType(params.road_input),
         )?;
         let pressure = FuzzyBlock::load(
             params.pressure_fis.as_deref(),
             shipped::PRESSURE_FIS,
             shipped::PRESSURE_FIS_NAME,
-            "pressure",
+            Role::Pressure,
         )?;
         Ok(Self::assemble(params, road, pressure))
     }
@@ -343,8 +345,9 @@ impl PaperFuzzy {
         pressure_fis: Fis,
     ) -> Result<Self, ControlError> {
         params.validate()?;
-        let road = FuzzyBlock::new(road_fis, Path::new("<road-type fis>"), "road-type")?;
-        let pressure = FuzzyBlock::new(pressure_fis, Path::new("<pressure fis>"), "pressure")?;
+        let road_role = Role::RoadType(params.road_input);
+        let road = FuzzyBlock::new(road_fis, Path::new("<road-type fis>"), road_role)?;
+        let pressure = FuzzyBlock::new(pressure_fis, Path::new("<pressure fis>"), Role::Pressure)?;
         Ok(Self::assemble(params, road, pressure))
     }
 
@@ -373,12 +376,12 @@ impl PaperFuzzy {
 
     /// Evaluates the road-type block alone at (µ̂, x), x = ŝ or the slope. No allocation.
     pub fn road_type(&mut self, mu: f64, x: f64) -> f64 {
-        self.road.eval(mu, x)
+        self.road.eval(mu, x).0
     }
 
     /// Evaluates the pressure block alone at (e, de); the raw output in bar. No allocation.
     pub fn pressure_block_bar(&mut self, error: f64, derror: f64) -> f64 {
-        self.pressure.eval(error, derror)
+        self.pressure.eval(error, derror).0
     }
 
     /// The slope variant's dµ/ds, held when the slip barely moved, clamped to the block's range.
@@ -428,15 +431,20 @@ impl Controller for PaperFuzzy {
 
         // 4–6: road type, reference, errors, pressure block.
         let x = match self.params.road_input {
-            RoadInput::Slip => obs.slip,
+            // Clamped to the block's range, like the slope: below 0 no slip term fires.
+            RoadInput::Slip => obs
+                .slip
+                .clamp(self.road.second_range()[0], self.road.second_range()[1]),
             RoadInput::Slope => self.slope(obs.mu, obs.slip),
         };
-        let road = self.road.eval(obs.mu, x);
+        let (road, road_status) = self.road.eval(obs.mu, x);
         let slip_ref = self.params.slip_ref_gain * road;
         let error = slip_ref - obs.slip;
         let derror = self.state.prev_error.map_or(0.0, |prev| error - prev);
         self.state.prev_error = Some(error);
-        let block_pa = self.pressure.eval(error, derror) * BAR_TO_PA;
+        let (block_bar, pressure_status) = self.pressure.eval(error, derror);
+        let block_pa = block_bar * BAR_TO_PA;
+        fault_flags |= road_status.fault() | pressure_status.fault();
 
         // The slip-rate cap, with a peak-hold of µ̂: µ̂ dips whenever the slip swings low in a
         // cycle, which is not a lower friction potential.

@@ -88,6 +88,13 @@ pub mod fault {
     pub const ESTIMATE_RESET: u32 = 1 << 4;
     /// A measurement was finite but physically implausible (e.g. a jump no wheel can make).
     pub const IMPLAUSIBLE: u32 = 1 << 5;
+    /// A fuzzy block fired no rule: its output is the midpoint of its range (MATLAB's
+    /// convention), not an answer to its inputs.
+    pub const FUZZY_NO_RULE_FIRED: u32 = 1 << 6;
+    /// A fuzzy block's output was not finite (NaN or infinite).
+    pub const FUZZY_NON_FINITE: u32 = 1 << 7;
+    /// A fuzzy block's output left the range of its role and was clamped to it.
+    pub const FUZZY_SATURATED: u32 = 1 << 8;
 }
 
 /// A controller's internal signals at one control instant, for traces and metrics (the paper's Table II

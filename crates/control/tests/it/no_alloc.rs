@@ -93,3 +93,43 @@ fn no_controller_allocates_per_step() {
         assert_eq!(after - before, 0, "{:?} allocated", cfg.kind());
     }
 }
+
+/// The fuzzy blocks' status path (no rule fired, saturated and clamped) allocates nothing either.
+#[test]
+fn fuzzy_block_faults_do_not_allocate_per_step() {
+    use std::io::Write;
+    let head = "[System]\nName='h'\nType='sugeno'\nNumInputs=2\nNumOutputs=1\nNumRules=1\n\
+        AndMethod='min'\nOrMethod='max'\nImpMethod='prod'\nAggMethod='sum'\nDefuzzMethod='wtaver'\n\
+        [Input1]\nName='e'\nRange=[-1 0.3]\nNumMFs=1\nMF1='t':'trimf',[0.29 0.3 0.31]\n\
+        [Input2]\nName='de'\nRange=[-1 1]\nNumMFs=1\nMF1='t':'trimf',[-2 0 2]\n\
+        [Output1]\nName='p'\nRange=[-5 120]\nNumMFs=1\nMF1='z':'constant',[1e6]\n[Rules]\n";
+    for (rule, flag) in [
+        ("0 0, 1 (1) : 1\n", absbench_core::fault::FUZZY_SATURATED),
+        (
+            "1 0, 1 (1) : 1\n",
+            absbench_core::fault::FUZZY_NO_RULE_FIRED,
+        ),
+    ] {
+        let mut f = tempfile::Builder::new().suffix(".fis").tempfile().unwrap();
+        f.write_all(format!("{head}{rule}").as_bytes()).unwrap();
+        let cfg = ControllerConfig::PaperFuzzy(PaperFuzzyParams {
+            pressure_fis: Some(f.path().to_path_buf()),
+            ..PaperFuzzyParams::default()
+        });
+        let mut c = build(&cfg).unwrap();
+        let mut sig = Signals::default();
+        let measurements: Vec<Measurement> = (0..10_000).map(meas).collect();
+        for m in &measurements[..100] {
+            c.step(m, 0.01, &mut sig);
+        }
+        let before = allocs();
+        let mut seen = 0;
+        for m in &measurements {
+            c.step(m, 0.01, &mut sig);
+            seen |= sig.fault;
+        }
+        let after = allocs();
+        assert_ne!(seen & flag, 0, "the status path was taken");
+        assert_eq!(after - before, 0, "flag {flag}: allocated");
+    }
+}
