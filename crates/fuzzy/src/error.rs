@@ -44,16 +44,16 @@ pub enum FisError {
     /// A number of output samples outside `2..=1_000_000`.
     #[error("number of output points must be in 2..=1000000, got {0}")]
     Points(usize),
-    /// The file could not be read. The message names the file; the OS error is the
-    /// [`std::error::Error::source`] (printed after it by error reporters such as `anyhow`'s
-    /// `{:#}`), so that it is not printed twice.
-    #[error("{}: cannot read file", path.display())]
+    /// The file could not be read. The message names the file and the OS error; the OS error
+    /// is not also the [`std::error::Error::source`], so that a reporter printing the chain
+    /// (such as `anyhow`'s `{:#}`) names it once, and one printing the message alone still
+    /// names it.
+    #[error("{}: cannot read file: {error}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
         /// The I/O error.
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// A parse error in a named file.
     #[error("{}: {error}", path.display())]

@@ -200,9 +200,9 @@ impl Fis {
     /// [`FisError::Io`] when the file cannot be read; otherwise a [`FisError::File`] that names
     /// the file and wraps the parse error (which names the line).
     pub fn from_path(path: &Path) -> Result<Self, FisError> {
-        let bytes = std::fs::read(path).map_err(|source| FisError::Io {
+        let bytes = std::fs::read(path).map_err(|error| FisError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         let wrap = |error| FisError::File {
             path: path.to_path_buf(),

@@ -235,8 +235,8 @@ fn missing_file() {
             .contains("/nonexistent/x.fis: cannot read file"),
         "{err}"
     );
-    // The OS error is the source, not part of the message: a reporter that prints the chain
+    // The OS error is in the message and not also the source: a reporter that prints the chain
     // (anyhow's `{:#}`) names it once.
-    let os = std::error::Error::source(&err).expect("the OS error is the source");
-    assert!(!err.to_string().contains(&os.to_string()), "{err}");
+    assert!(err.to_string().contains("No such file"), "{err}");
+    assert!(std::error::Error::source(&err).is_none());
 }
