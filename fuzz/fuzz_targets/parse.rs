@@ -13,7 +13,15 @@ fuzz_target!(|data: &[u8]| {
     let n = fis.inputs().len();
     let mut scratch = fis.scratch();
     let mut y = vec![0.0; fis.outputs().len()];
-    for v in [0.0, 0.5, -1.0, 1e6, f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+    for v in [
+        0.0,
+        0.5,
+        -1.0,
+        1e6,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NAN,
+    ] {
         let x: Vec<f64> = fis
             .inputs()
             .iter()
