@@ -54,6 +54,7 @@
 pub mod baseline;
 mod error;
 pub mod estimate;
+mod fis_role;
 mod front_end;
 mod fuzzy_block;
 pub mod input;

@@ -89,6 +89,13 @@ pub mod fault {
     pub const ESTIMATE_RESET: u32 = 1 << 4;
     /// A measurement was finite but physically implausible (e.g. a jump no wheel can make).
     pub const IMPLAUSIBLE: u32 = 1 << 5;
+    /// A fuzzy block fired no rule: its output is the midpoint of its range (MATLAB's
+    /// convention), not an answer to its inputs.
+    pub const FUZZY_NO_RULE_FIRED: u32 = 1 << 6;
+    /// A fuzzy block's output was not finite (NaN or infinite).
+    pub const FUZZY_NON_FINITE: u32 = 1 << 7;
+    /// A fuzzy block's output left the range of its role and was clamped to it.
+    pub const FUZZY_SATURATED: u32 = 1 << 8;
 
     /// Every flag with its name, as messages and reports print it.
     pub const ALL: &[(u32, &str)] = &[
@@ -98,6 +105,9 @@ pub mod fault {
         (DT_INVALID, "dt-invalid"),
         (ESTIMATE_RESET, "estimate-reset"),
         (IMPLAUSIBLE, "implausible"),
+        (FUZZY_NO_RULE_FIRED, "fuzzy-no-rule-fired"),
+        (FUZZY_NON_FINITE, "fuzzy-non-finite"),
+        (FUZZY_SATURATED, "fuzzy-saturated"),
     ];
 }
 

@@ -1,4 +1,5 @@
-//! Validation, the precompiled evaluation plan and the hot path.
+//! The precompiled evaluation plan and the hot path (fuzzification, rule firing, implication
+//! and aggregation; defuzzification is in [`crate::defuzz`], validation in [`crate::validate`]).
 //!
 //! At load time every Mamdani output term (and its complement, for negated consequents) is
 //! sampled once on the output grid, so inference is a handful of min/max passes over small
@@ -7,100 +8,10 @@
 //! rounding is monotone), and only the samples where some fired term is non-zero are visited.
 //! Zero terms add exact zeros to the sums, so skipping them changes no bit of the result.
 
+use crate::defuzz::defuzz;
 use crate::{
     AggMethod, AndMethod, Connection, DefuzzMethod, FisParts, FisType, ImpMethod, OrMethod,
 };
-
-/// Checks a definition; the message names the first problem.
-pub(crate) fn validate(p: &FisParts) -> Result<(), String> {
-    let n_in = p.inputs.len();
-    let n_out = p.outputs.len();
-    let mamdani = p.kind == FisType::Mamdani;
-    if mamdani == p.defuzz_method.is_sugeno() {
-        return Err(format!(
-            "defuzzification method '{}' does not suit a {} system",
-            p.defuzz_method, p.kind
-        ));
-    }
-    for (what, vars) in [("input", &p.inputs), ("output", &p.outputs)] {
-        for v in vars.iter() {
-            let [lo, hi] = v.range;
-            if !lo.is_finite() || !hi.is_finite() {
-                return Err(format!(
-                    "{what} '{}': range bounds must be finite numbers",
-                    v.name
-                ));
-            }
-            if lo > hi {
-                return Err(format!(
-                    "{what} '{}': range [{lo} {hi}] has min > max",
-                    v.name
-                ));
-            }
-            for t in &v.terms {
-                let sugeno_out = what == "output" && !mamdani;
-                if t.mf.is_sugeno_output() != sugeno_out {
-                    return Err(if sugeno_out {
-                        format!(
-                            "output '{}' term '{}': a sugeno output term must be constant or linear, not {}",
-                            v.name,
-                            t.name,
-                            t.mf.type_name()
-                        )
-                    } else {
-                        format!(
-                            "{what} '{}' term '{}': {} is only allowed for sugeno outputs",
-                            v.name,
-                            t.name,
-                            t.mf.type_name()
-                        )
-                    });
-                }
-                let params = t.mf.params();
-                if let Err(e) = crate::MembershipFn::from_name(t.mf.type_name(), &params, n_in) {
-                    let msg = match e {
-                        crate::MfError::Unknown(n) => format!("unknown membership function '{n}'"),
-                        crate::MfError::Invalid(m) => m,
-                    };
-                    return Err(format!("{what} '{}' term '{}': {msg}", v.name, t.name));
-                }
-            }
-        }
-    }
-    for (i, r) in p.rules.iter().enumerate() {
-        let n = i + 1;
-        if r.antecedents.len() != n_in || r.consequents.len() != n_out {
-            return Err(format!(
-                "rule {n}: has {} antecedents and {} consequents, the system has {n_in} inputs and {n_out} outputs",
-                r.antecedents.len(),
-                r.consequents.len()
-            ));
-        }
-        if !(r.weight >= 0.0 && r.weight <= 1.0) {
-            return Err(format!("rule {n}: weight {} is not in [0, 1]", r.weight));
-        }
-        for (what, refs, vars) in [
-            ("input", &r.antecedents, &p.inputs),
-            ("output", &r.consequents, &p.outputs),
-        ] {
-            for (k, (&t, v)) in refs.iter().zip(vars.iter()).enumerate() {
-                let idx = t.unsigned_abs() as usize;
-                if idx > v.terms.len() {
-                    return Err(format!(
-                        "rule {n}: {what} {} ('{}') has no term {idx} (it has {})",
-                        k + 1,
-                        v.name,
-                        v.terms.len()
-                    ));
-                }
-                if what == "output" && t < 0 && !mamdani {
-                    return Err(format!("rule {n}: a sugeno consequent cannot be negated"));
-                }
-            }
-        }
-    }
-    Ok(())
-}
 
 /// No slot (a 0 consequent).
 const NONE: u32 = u32::MAX;
@@ -225,8 +136,9 @@ pub(crate) struct Plan {
 
 /// Per-caller buffers for [`crate::Fis::eval_into`], made by [`crate::Fis::scratch`].
 ///
-/// (Rule firing strengths are not exposed: with max aggregation the evaluator keeps only the
-/// strength of each consequent.)
+/// After an evaluation it also tells whether any rule fired ([`Scratch::max_firing`],
+/// [`Scratch::fired`]). (Individual rule firing strengths are not exposed: with max aggregation
+/// the evaluator keeps only the strength of each consequent.)
 #[derive(Debug, Clone)]
 pub struct Scratch {
     degrees: Vec<f64>,
@@ -234,6 +146,7 @@ pub struct Scratch {
     strength: Vec<f64>,
     mu: Vec<f64>,
     active: Vec<u32>,
+    max_firing: f64,
 }
 
 impl Scratch {
@@ -242,6 +155,21 @@ impl Scratch {
     #[must_use]
     pub fn degrees(&self) -> &[f64] {
         &self.degrees
+    }
+
+    /// The largest rule firing strength (`weight · AND/OR(µ…)`) of the last evaluation: 0 when
+    /// no rule fired (every output is then the midpoint of its range), `NaN` when an input was
+    /// `NaN` (nothing was evaluated) or before the first evaluation. Costs nothing extra to read.
+    #[must_use]
+    pub fn max_firing(&self) -> f64 {
+        self.max_firing
+    }
+
+    /// Whether some rule fired (a strength above 0) in the last evaluation; `false` when none
+    /// did, when an input was `NaN`, and before the first evaluation.
+    #[must_use]
+    pub fn fired(&self) -> bool {
+        self.max_firing > 0.0
     }
 }
 
@@ -424,6 +352,7 @@ impl Plan {
             strength: vec![0.0; self.n_slots],
             mu: vec![0.0; self.points],
             active: vec![0; max_slots],
+            max_firing: f64::NAN,
         }
     }
 
@@ -437,6 +366,7 @@ impl Plan {
         );
         if inputs.iter().any(|x| x.is_nan()) {
             outputs.fill(f64::NAN);
+            s.max_firing = f64::NAN;
             return;
         }
         // 1. Fuzzify every input term once.
@@ -464,26 +394,32 @@ impl Plan {
             s.firing.fill(0.0);
         }
         let deg = &s.degrees[..];
+        // Rules never visited cannot fire (a 0 degree in a min or a product).
+        let mut max_firing = 0.0f64;
         for (d, &m) in deg.iter().enumerate() {
             if m != 0.0 {
                 let group = &self.keyed[self.key_start[d] as usize..self.key_start[d + 1] as usize];
                 for &r in group {
                     if self.crules[r as usize].need & !nonzero == 0 {
-                        self.fire(p, r as usize, deg, fast, &mut s.firing, &mut s.strength);
+                        let w = self.fire(p, r as usize, deg, fast, &mut s.firing, &mut s.strength);
+                        max_firing = if w > max_firing { w } else { max_firing };
                     }
                 }
             }
         }
         for &r in &self.unkeyed {
-            self.fire(p, r as usize, deg, fast, &mut s.firing, &mut s.strength);
+            let w = self.fire(p, r as usize, deg, fast, &mut s.firing, &mut s.strength);
+            max_firing = if w > max_firing { w } else { max_firing };
         }
+        s.max_firing = max_firing;
         match p.kind {
             FisType::Mamdani => self.mamdani(p, s, outputs),
             FisType::Sugeno => self.sugeno(p, inputs, s, outputs),
         }
     }
 
-    /// Evaluates rule `r`: its firing strength, and (fast path) the consequent strengths.
+    /// Evaluates rule `r`: its firing strength (returned), and (fast path) the consequent
+    /// strengths.
     #[inline(always)]
     fn fire(
         &self,
@@ -493,7 +429,7 @@ impl Plan {
         fast: bool,
         firing: &mut [f64],
         strength: &mut [f64],
-    ) {
+    ) -> f64 {
         let cr = self.crules[r];
         let codes = &self.ant[cr.start as usize..cr.end as usize];
         let acc = if cr.or {
@@ -511,6 +447,7 @@ impl Plan {
                 }
             }
         }
+        w
     }
 
     fn sugeno(&self, p: &FisParts, inputs: &[f64], s: &Scratch, outputs: &mut [f64]) {
@@ -626,84 +563,6 @@ impl Plan {
     }
 }
 
-/// Defuzzifies the aggregated set `mu` sampled at `x` (the part of the grid where it may be
-/// non-zero; the rest is exactly 0). `mid` is the result for an empty set.
-fn defuzz(method: DefuzzMethod, x: &[f64], mu: &[f64], mid: f64) -> f64 {
-    match method {
-        DefuzzMethod::Centroid => {
-            let mut num = 0.0;
-            let mut den = 0.0;
-            for (&xi, &m) in x.iter().zip(mu) {
-                num += xi * m;
-                den += m;
-            }
-            if den == 0.0 { mid } else { num / den }
-        }
-        DefuzzMethod::Bisector => {
-            let mut total = 0.0;
-            for &m in mu {
-                total += m;
-            }
-            if total == 0.0 {
-                return mid;
-            }
-            let half = total / 2.0;
-            let mut acc = 0.0;
-            for (&xi, &m) in x.iter().zip(mu) {
-                acc += m;
-                if acc >= half {
-                    return xi;
-                }
-            }
-            x[x.len() - 1]
-        }
-        DefuzzMethod::Mom | DefuzzMethod::Som | DefuzzMethod::Lom => {
-            let mut max = 0.0f64;
-            for &m in mu {
-                if m > max {
-                    max = m;
-                }
-            }
-            if max == 0.0 {
-                return mid;
-            }
-            match method {
-                DefuzzMethod::Mom => {
-                    let mut sum = 0.0;
-                    let mut count = 0.0;
-                    for (&xi, &m) in x.iter().zip(mu) {
-                        if m == max {
-                            sum += xi;
-                            count += 1.0;
-                        }
-                    }
-                    sum / count
-                }
-                DefuzzMethod::Som => {
-                    let mut best = f64::NAN;
-                    for (&xi, &m) in x.iter().zip(mu) {
-                        if m == max && (best.is_nan() || xi.abs() < best.abs()) {
-                            best = xi;
-                        }
-                    }
-                    best
-                }
-                _ => {
-                    let mut best = f64::NAN;
-                    for (&xi, &m) in x.iter().zip(mu) {
-                        if m == max && (best.is_nan() || xi.abs() > best.abs()) {
-                            best = xi;
-                        }
-                    }
-                    best
-                }
-            }
-        }
-        // Not reachable for a validated Mamdani system; Sugeno never comes here.
-        DefuzzMethod::Wtaver | DefuzzMethod::Wtsum => mid,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -718,34 +577,5 @@ mod tests {
         let y = linspace(-2.0, 2.0, 5);
         assert_eq!(y, vec![-2.0, -1.0, 0.0, 1.0, 2.0]);
         assert_eq!(linspace(3.0, 3.0, 4), vec![3.0; 4]);
-    }
-
-    #[test]
-    fn defuzz_methods_on_a_plateau() {
-        let x = [-2.0, -1.0, 0.0, 1.0, 2.0, 3.0];
-        let mu = [0.0, 0.5, 1.0, 1.0, 1.0, 0.2];
-        assert_eq!(defuzz(DefuzzMethod::Mom, &x, &mu, 9.0), 1.0);
-        assert_eq!(defuzz(DefuzzMethod::Som, &x, &mu, 9.0), 0.0);
-        assert_eq!(defuzz(DefuzzMethod::Lom, &x, &mu, 9.0), 2.0);
-        // total 3.7, half 1.85: running sums 0, 0.5, 1.5, 2.5 -> x = 1.
-        assert_eq!(defuzz(DefuzzMethod::Bisector, &x, &mu, 9.0), 1.0);
-        let c = defuzz(DefuzzMethod::Centroid, &x, &mu, 9.0);
-        assert!((c - (-0.5 + 0.0 + 1.0 + 2.0 + 0.6) / 3.7).abs() < 1e-15);
-        let zero = [0.0; 6];
-        for m in [
-            DefuzzMethod::Centroid,
-            DefuzzMethod::Bisector,
-            DefuzzMethod::Som,
-        ] {
-            assert_eq!(defuzz(m, &x, &zero, 9.0), 9.0);
-        }
-    }
-
-    #[test]
-    fn som_lom_pick_by_absolute_value() {
-        let x = [-3.0, -1.0, 2.0];
-        let mu = [1.0, 1.0, 1.0];
-        assert_eq!(defuzz(DefuzzMethod::Som, &x, &mu, 0.0), -1.0);
-        assert_eq!(defuzz(DefuzzMethod::Lom, &x, &mu, 0.0), -3.0);
     }
 }

@@ -46,11 +46,13 @@
 //! # Ok::<(), absbench_fuzzy::FisError>(())
 //! ```
 
+mod defuzz;
 mod error;
 mod eval;
 mod method;
 mod mf;
 mod parse;
+mod validate;
 mod write;
 
 use std::path::Path;
@@ -162,7 +164,7 @@ impl Fis {
     /// the wrong number of entries, a term index out of range, a weight outside `[0, 1]`, a
     /// negated Sugeno consequent, or a defuzzification method that does not suit the type.
     pub fn new(parts: FisParts) -> Result<Self, FisError> {
-        eval::validate(&parts).map_err(FisError::Invalid)?;
+        validate::validate(&parts).map_err(FisError::Invalid)?;
         let plan = eval::Plan::build(&parts, DEFAULT_POINTS);
         Ok(Self {
             parts,
@@ -198,9 +200,9 @@ impl Fis {
     /// [`FisError::Io`] when the file cannot be read; otherwise a [`FisError::File`] that names
     /// the file and wraps the parse error (which names the line).
     pub fn from_path(path: &Path) -> Result<Self, FisError> {
-        let bytes = std::fs::read(path).map_err(|source| FisError::Io {
+        let bytes = std::fs::read(path).map_err(|error| FisError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         let wrap = |error| FisError::File {
             path: path.to_path_buf(),
