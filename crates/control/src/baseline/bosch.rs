@@ -70,6 +70,16 @@ pub struct BoschParams {
     /// default: 0.08 raises the utilisation at 5–7 m/s by 0.1–0.3 but lets the first application
     /// lock the wheel on snow and ice below 25 m/s (0.05–0.47 s on the real bench).
     pub cap_engage_slip: f64,
+    /// NEW accel filter
+    pub accel_filter_samples: u32,
+    /// NEW dump pulse fraction of P_lock
+    pub dump_step_fraction: f64,
+    /// NEW samples between dump pulses
+    pub dump_interval_samples: u32,
+    /// NEW phase-4 hold timeout
+    pub hold_timeout_s: f64,
+    /// NEW first re-application pulse
+    pub reapply_fraction: f64,
 }
 
 impl Default for BoschParams {
@@ -94,6 +104,11 @@ impl Default for BoschParams {
             cap_mu_decay_per_s: 0.5,
             cap_release_slip: 0.2,
             cap_engage_slip: 0.0,
+            accel_filter_samples: 2,
+            dump_step_fraction: 0.2,
+            dump_interval_samples: 2,
+            hold_timeout_s: 0.05,
+            reapply_fraction: 0.85,
         }
     }
 }
@@ -174,26 +189,31 @@ impl BoschParams {
     }
 }
 
-/// The phases of the classic cycle (numbered as in the usual description of the Bosch ABS).
+/// The phases of the Bosch cycle, numbered as in the Bosch Automotive Handbook's high-µ control
+/// cycle (phases 1–8).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum BoschPhase {
-    /// 1: the driver's demand passes (initial build).
+    /// 1: pressure build (the driver's demand passes, bounded by the slip-rate cap).
     #[default]
     Build,
-    /// 2: −a passed; pressure held until the slip threshold is crossed (or the wheel recovers).
+    /// 2: −a passed: pressure held until the slip threshold λ1 is crossed.
     HoldDecel,
-    /// 3: dump while the wheel still decelerates beyond −a.
+    /// 3: λ1 crossed: pressure dump until the deceleration is back above −a.
     Dump,
-    /// 4: hold while the wheel re-accelerates.
+    /// 4: pressure held while the wheel re-accelerates (past +a).
     HoldAccel,
-    /// 5: +A exceeded: build fast while the acceleration stays above +A.
+    /// 5: +A exceeded: pressure build while the acceleration stays above +A.
     BuildHigh,
-    /// 6: stepped re-application (small steps with holds) until −a is passed again.
+    /// 6: below +A again: pressure held while the acceleration stays above +a.
+    HoldHigh,
+    /// 7: below +a: stepped (pulsed) pressure rise until −a is passed again.
     Stepped,
+    /// 8: −a passed during the stepped rise: pressure dump at once, without waiting for λ1.
+    DumpDirect,
 }
 
 impl BoschPhase {
-    /// The phase number 1–6.
+    /// The phase number 1–8.
     #[must_use]
     pub fn number(self) -> u8 {
         match self {
@@ -202,36 +222,82 @@ impl BoschPhase {
             Self::Dump => 3,
             Self::HoldAccel => 4,
             Self::BuildHigh => 5,
-            Self::Stepped => 6,
+            Self::HoldHigh => 6,
+            Self::Stepped => 7,
+            Self::DumpDirect => 8,
         }
+    }
+
+    fn dumping(self) -> bool {
+        matches!(self, Self::Dump | Self::DumpDirect)
     }
 }
 
-/// Classic phase-logic ABS (Bosch-style), on the wheel's circumferential acceleration
-/// `a_w = ω̇·re` (from the measured ω) and the estimated slip:
+/// Largest [`BoschParams::accel_filter_samples`].
+pub const MAX_ACCEL_FILTER_SAMPLES: u32 = 8;
+
+/// Moving mean of the last n wheel-acceleration samples (fixed storage, no allocation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct AccelFilter {
+    buf: [f64; MAX_ACCEL_FILTER_SAMPLES as usize],
+    len: usize,
+    next: usize,
+}
+
+impl AccelFilter {
+    const fn new() -> Self {
+        Self {
+            buf: [0.0; MAX_ACCEL_FILTER_SAMPLES as usize],
+            len: 0,
+            next: 0,
+        }
+    }
+
+    /// Adds a sample (`NaN` empties the window) and returns the mean, `NaN` while empty.
+    fn push(&mut self, x: f64, n: usize) -> f64 {
+        if !x.is_finite() {
+            *self = Self::new();
+            return f64::NAN;
+        }
+        self.buf[self.next] = x;
+        self.next = (self.next + 1) % n;
+        self.len = (self.len + 1).min(n);
+        self.buf[..self.len].iter().sum::<f64>() / self.len as f64
+    }
+}
+
+/// The Bosch ABS control cycle (Bosch Automotive Handbook, "Antilock braking system (ABS)",
+/// control cycle on a high-µ road; Burckhardt, *Fahrwerktechnik: Radschlupf-Regelsysteme*,
+/// Vogel 1993): phase logic on the wheel's circumferential acceleration `a_w = ω̇·re` (from the
+/// measured ω, mean over [`BoschParams::accel_filter_samples`] samples) with the thresholds −a,
+/// +a and +A, and on the estimated slip with the threshold λ1:
 ///
 /// | phase | pressure | leaves when |
 /// |---|---|---|
 /// | 1 build | driver's demand | a_w < −a → 2 |
-/// | 2 hold | held | ŝ > λ1 → 3; a_w > −a → 6 |
-/// | 3 dump | −dump rate | a_w > −a and (ŝ < λ1 or a_w > +a) → 4 |
-/// | 4 hold | held | a_w > +A → 5; a_w < +a → 3 if ŝ > λ1, else 6 |
-/// | 5 build | +build rate | a_w < +A → 4 |
-/// | 6 stepped | +step every n samples | ŝ > λ1 → 3; a_w < −a → 2; reaches the demand → 1 |
+/// | 2 hold | held | ŝ > λ1 → 3; a_w > −a → 1 (first cycle) or 7 |
+/// | 3 dump | pulses of −`dump_step_fraction`·P_lock | a_w > −a and (ŝ < λ1 or a_w > +a) → 4 |
+/// | 4 hold | held | a_w > +A → 5; a_w < +a after +a (or after `hold_timeout_s`) → 7; a_w < +a and ŝ > λ1 → 3 |
+/// | 5 build | +build rate | a_w < +A → 6 |
+/// | 6 hold | held | a_w < +a → 7; a_w > +A → 5 |
+/// | 7 stepped | first pulse to `reapply_fraction`·P_lock, then +step every n samples | a_w < −a → 8; ŝ > λ1 → 3; the demand reached → 1 |
+/// | 8 dump | as 3 | as 3 |
 ///
-/// Two departures from the textbook cycle, both needed on this bench and both documented in the
-/// README: the dump continues while a wheel that is not re-accelerating is still beyond λ1 (a
-/// locked wheel has a_w = 0, which would otherwise end the dump at once, e.g. on ice), and −a
-/// during stepped re-application leads to a hold (phase 2), not straight to a dump: here the
-/// wheel decelerates beyond −a at every pressure step, long before the peak of the curve.
+/// P_lock is the pressure held when the last dump began (the wheel became unstable there).
+///
+/// Departures from the book's cycle, each needed on this bench (README): the dump goes on while a
+/// wheel that is not re-accelerating is still beyond λ1 (a locked wheel has a_w = 0 > −a, which
+/// would otherwise end the dump at once, e.g. on ice); in phase 4 a wheel that stays beyond λ1
+/// without reaching +a is dumped again (the book's low-µ cycle); phase 5 builds only below λ1 (a
+/// wheel spinning up from a lock on snow exceeds +A at slip 0.6); and the sizes of the dump pulses
+/// and of the re-application steps are fractions of P_lock (what the book's adaptive pulse trains
+/// do from cycle to cycle).
 ///
 /// Low-µ and high → low µ handling: leaving phase 1 holds the *measured* caliper pressure (the
-/// inlet valve closes; the demand it was rising to is not what the caliper has); phase 5 (+A)
-/// builds only below λ1; the pressure held when the wheel last ran past λ1 is learned as the lock
-/// level, which bounds the re-application steps ([`BoschParams::step_lock_fraction`]) and slows
-/// them above it ([`BoschParams::above_lock_slowdown`]) until it is forgotten
-/// ([`BoschParams::lock_memory_s`]); every phase is bounded by the slip-rate cap
-/// ([`BoschParams::slip_rate_limit_per_s`]).
+/// inlet valve closes; the demand it was rising to is not what the caliper has); P_lock bounds
+/// the re-application steps ([`BoschParams::step_lock_fraction`]) and slows them above it
+/// ([`BoschParams::above_lock_slowdown`]) until it is forgotten ([`BoschParams::lock_memory_s`]);
+/// every phase is bounded by the slip-rate cap ([`BoschParams::slip_rate_limit_per_s`]).
 ///
 /// Below the cut-out speed the demand passes through. An invalid wheel speed holds the command.
 /// The current phase is available from [`Bosch::phase`]; the signals carry µ̂, v̂, ŝ and the slip
@@ -255,11 +321,17 @@ pub struct Bosch {
     observer: Observer,
     phase: BoschPhase,
     command_pa: Option<f64>,
-    samples_since_step: u32,
-    /// Pressure held when the wheel last ran past λ1 (learned lock level), Pa; ∞ until learned.
+    /// Samples since the last re-application step (phase 7) or dump pulse (phases 3 and 8).
+    samples_since_pulse: u32,
+    /// Time in the current phase, s.
+    phase_time_s: f64,
+    /// Whether +a has been exceeded in the current phase 4.
+    seen_plus_a: bool,
+    /// Pressure held when the last dump began (learned lock level), Pa; ∞ until learned.
     lock_pa: f64,
     /// Time since the lock level was learned, s.
     lock_age_s: f64,
+    accel: AccelFilter,
     cap: SlipRateCap,
 }
 
@@ -277,9 +349,12 @@ impl Bosch {
             observer: Observer::new(&params.model, &params.estimator),
             phase: BoschPhase::Build,
             command_pa: None,
-            samples_since_step: 0,
+            samples_since_pulse: 0,
+            phase_time_s: 0.0,
+            seen_plus_a: false,
             lock_pa: f64::INFINITY,
             lock_age_s: 0.0,
+            accel: AccelFilter::new(),
             cap: SlipRateCap::default(),
         })
     }
@@ -290,6 +365,48 @@ impl Bosch {
         self.phase
     }
 
+    /// The next phase from the current one.
+    fn transition(&self, accel_mps2: f64, slip: f64, held_pa: f64, demand_pa: f64) -> BoschPhase {
+        use BoschPhase as B;
+        let p = &self.params;
+        let below_minus_a = accel_mps2 < -p.decel_threshold_mps2;
+        let above_plus_a = accel_mps2 > p.accel_threshold_mps2;
+        let above_plus_big_a = accel_mps2 > p.high_accel_threshold_mps2;
+        let beyond_slip = slip > p.slip_threshold;
+        match self.phase {
+            B::Build if beyond_slip => B::Dump,
+            B::Build if below_minus_a => B::HoldDecel,
+            B::HoldDecel if beyond_slip => B::Dump,
+            // The wheel took the pressure step and is stable: build on (first cycle) or go on
+            // with the stepped rise.
+            B::HoldDecel if !below_minus_a => {
+                if self.lock_pa.is_finite() {
+                    B::Stepped
+                } else {
+                    B::Build
+                }
+            }
+            B::Dump | B::DumpDirect if !below_minus_a && (!beyond_slip || above_plus_a) => {
+                B::HoldAccel
+            }
+            B::HoldAccel if above_plus_big_a && !beyond_slip => B::BuildHigh,
+            B::HoldAccel if !above_plus_a && beyond_slip => B::Dump,
+            B::HoldAccel
+                if !above_plus_a
+                    && (self.seen_plus_a || self.phase_time_s >= p.hold_timeout_s) =>
+            {
+                B::Stepped
+            }
+            B::BuildHigh if !above_plus_big_a => B::HoldHigh,
+            B::HoldHigh if above_plus_big_a && !beyond_slip => B::BuildHigh,
+            B::HoldHigh if !above_plus_a => B::Stepped,
+            B::Stepped if beyond_slip => B::Dump,
+            B::Stepped if below_minus_a => B::DumpDirect,
+            B::Stepped if held_pa >= demand_pa => B::Build,
+            other => other,
+        }
+    }
+
     /// One transition of the phase machine and the command it gives.
     fn advance(
         &mut self,
@@ -297,32 +414,14 @@ impl Bosch {
         slip: f64,
         mut held_pa: f64,
         measured_pa: Option<f64>,
+        demand_pa: f64,
         ceiling: f64,
         dt_s: f64,
     ) -> f64 {
-        let p = &self.params;
-        let below_minus_a = accel_mps2 < -p.decel_threshold_mps2;
         use BoschPhase as B;
-        let beyond_slip = slip > p.slip_threshold;
         let previous = self.phase;
-        self.phase = match self.phase {
-            B::Build if below_minus_a => B::HoldDecel,
-            B::HoldDecel if beyond_slip => B::Dump,
-            B::HoldDecel if !below_minus_a => B::Stepped,
-            B::Dump if !below_minus_a && (!beyond_slip || accel_mps2 > p.accel_threshold_mps2) => {
-                B::HoldAccel
-            }
-            B::HoldAccel if accel_mps2 > p.high_accel_threshold_mps2 && !beyond_slip => {
-                B::BuildHigh
-            }
-            B::HoldAccel if accel_mps2 < p.accel_threshold_mps2 && beyond_slip => B::Dump,
-            B::HoldAccel if accel_mps2 < p.accel_threshold_mps2 => B::Stepped,
-            B::BuildHigh if accel_mps2 < p.high_accel_threshold_mps2 => B::HoldAccel,
-            B::Stepped if beyond_slip => B::Dump,
-            B::Stepped if below_minus_a => B::HoldDecel,
-            B::Stepped if held_pa >= ceiling => B::Build,
-            other => other,
-        };
+        self.phase = self.transition(accel_mps2, slip, held_pa, demand_pa);
+        let p = &self.params;
         if previous == B::Build
             && self.phase != B::Build
             && let Some(measured_pa) = measured_pa
@@ -331,32 +430,62 @@ impl Bosch {
             // the demand it was still rising towards.
             held_pa = held_pa.min(measured_pa.max(0.0));
         }
+        let entered = self.phase != previous;
+        if entered {
+            self.phase_time_s = 0.0;
+            self.samples_since_pulse = 0;
+            self.seen_plus_a = false;
+        } else {
+            self.phase_time_s += dt_s;
+        }
+        if self.phase == B::HoldAccel && accel_mps2 > p.accel_threshold_mps2 {
+            self.seen_plus_a = true;
+        }
         self.lock_age_s += dt_s;
-        if self.phase == B::Dump && previous != B::Dump {
-            // The wheel ran past λ1 at this pressure: the lock level for the next re-application.
+        if self.phase.dumping() && !previous.dumping() {
+            // The wheel became unstable at this pressure: the lock level for the next cycle.
             self.lock_pa = held_pa;
             self.lock_age_s = 0.0;
         } else if self.lock_age_s > p.lock_memory_s {
             self.lock_pa = f64::INFINITY;
         }
-        if self.phase != B::Stepped {
-            self.samples_since_step = 0;
-        }
         match self.phase {
             B::Build => ceiling,
-            B::HoldDecel | B::HoldAccel => held_pa,
-            B::Dump => held_pa - p.dump_rate_pa_per_s * dt_s,
+            B::HoldDecel | B::HoldAccel | B::HoldHigh => held_pa,
+            B::Dump | B::DumpDirect => {
+                let pulse = self.samples_since_pulse == 0;
+                self.samples_since_pulse += 1;
+                if self.samples_since_pulse >= p.dump_interval_samples {
+                    self.samples_since_pulse = 0;
+                }
+                if pulse {
+                    let base = if self.lock_pa.is_finite() {
+                        self.lock_pa
+                    } else {
+                        held_pa
+                    };
+                    held_pa - (p.dump_step_fraction * base).max(p.dump_rate_pa_per_s * dt_s)
+                } else {
+                    held_pa
+                }
+            }
             B::BuildHigh => held_pa + p.build_rate_pa_per_s * dt_s,
             B::Stepped => {
-                self.samples_since_step += 1;
+                if entered && self.lock_pa.is_finite() {
+                    // First pulse of the re-application: back to a fraction of the lock level.
+                    return held_pa
+                        .max(p.reapply_fraction * self.lock_pa)
+                        .clamp(0.0, ceiling);
+                }
+                self.samples_since_pulse += 1;
                 let interval = if held_pa >= self.lock_pa {
                     p.step_interval_samples
                         .saturating_mul(p.above_lock_slowdown)
                 } else {
                     p.step_interval_samples
                 };
-                if self.samples_since_step >= interval {
-                    self.samples_since_step = 0;
+                if self.samples_since_pulse >= interval {
+                    self.samples_since_pulse = 0;
                     // Never below step_lock_fraction·step_pa, so that a lock level learned near
                     // 0 cannot stall the re-application.
                     let step = (p.step_lock_fraction * self.lock_pa)
@@ -381,9 +510,12 @@ impl Controller for Bosch {
         self.observer.reset();
         self.phase = BoschPhase::Build;
         self.command_pa = None;
-        self.samples_since_step = 0;
+        self.samples_since_pulse = 0;
+        self.phase_time_s = 0.0;
+        self.seen_plus_a = false;
         self.lock_pa = f64::INFINITY;
         self.lock_age_s = 0.0;
+        self.accel = AccelFilter::new();
         self.cap.reset();
     }
 
@@ -410,7 +542,10 @@ impl Controller for Bosch {
             p.cap_engage_slip,
             input.dt_s,
         );
-        let accel_mps2 = obs.wheel_accel_rad_s2 * self.params.model.rolling_radius_m;
+        let accel_mps2 = self.accel.push(
+            obs.wheel_accel_rad_s2 * self.params.model.rolling_radius_m,
+            self.params.accel_filter_samples as usize,
+        );
         let command = if input.omega_rad_s.is_none() || !obs.initialised {
             held
         } else if obs.belt_speed_mps < self.params.cutout_speed_mps {
@@ -422,6 +557,7 @@ impl Controller for Bosch {
                 obs.slip,
                 held,
                 input.pressure_pa,
+                ceiling,
                 ceiling.min(cap),
                 input.dt_s,
             )
