@@ -1,4 +1,7 @@
-//! `bosch`: the classic ABS phase logic (wheel deceleration / acceleration thresholds and slip).
+//! `bosch`: the Bosch ABS control cycle (phases 1–8 on the wheel-deceleration thresholds −a, +a,
+//! +A and the slip threshold λ1), as described in the Bosch Automotive Handbook ("Antilock
+//! braking system (ABS)", control cycle on a high-µ road) and in Burckhardt, *Fahrwerktechnik:
+//! Radschlupf-Regelsysteme* (Vogel, 1993).
 
 use absbench_core::{BrakeCommand, Controller, Measurement, Signals, fault, units::BAR_TO_PA};
 
@@ -9,8 +12,9 @@ use crate::input::InputGuard;
 use crate::model::BenchModel;
 
 /// Parameters of [`Bosch`]. Thresholds are on the wheel's circumferential acceleration ω̇·re,
-/// computed from the measured ω. Defaults are a design choice for this bench (documented here and
-/// in the README), not Bosch's production numbers.
+/// computed from the measured ω. The books give the structure of the cycle, not its numbers:
+/// every threshold, step size and interval here is a design choice for this bench (each default
+/// is documented here and in the README, with the reason), not Bosch's production calibration.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BoschParams {
     /// The controller's model of the bench.
@@ -19,24 +23,32 @@ pub struct BoschParams {
     pub sample_time_s: f64,
     /// The speed estimator used for the slip threshold (the paper's chain).
     pub estimator: ObserverParams,
-    /// Deceleration threshold `a` (the −a switch), m/s², > 0. Default 15 m/s² (above the largest
-    /// belt deceleration µ*·g ≈ 11.5 m/s², so a wheel that merely follows the belt never trips it).
+    /// Deceleration threshold `a` (the −a switch), m/s², > 0. Default 25 m/s²: well above the
+    /// largest belt deceleration µ*·g ≈ 11.5 m/s², since on this bench (re·KB/Iw = 3.5 m/s² per
+    /// bar) every re-application step decelerates a stable wheel by a further 5–10 m/s² (15 m/s²
+    /// tripped at every step, and phase 8 then dumped far below the peak: ε 0.80 on Fig. 14).
     pub decel_threshold_mps2: f64,
-    /// Acceleration threshold `+a`, m/s². Default 5 m/s² (reached even on ice, where the wheel can
-    /// re-accelerate at up to ≈ 10 m/s²).
+    /// Acceleration threshold `+a`, m/s², > 0. Default 5 m/s² (reached even on ice, where the
+    /// wheel can re-accelerate at up to ≈ 10 m/s²; on dry asphalt it means the pressure is
+    /// ≈ 1.5 bar below what the friction balances).
     pub accel_threshold_mps2: f64,
-    /// High acceleration threshold `+A`, m/s² (> `+a`). Default 40 m/s².
+    /// High acceleration threshold `+A`, m/s² (≥ `+a`). Default 40 m/s² (≈ 11 bar below the
+    /// balance pressure: the dump went too deep, build fast).
     pub high_accel_threshold_mps2: f64,
-    /// Slip threshold λ1 that starts a dump once −a has been passed. Default 0.15.
+    /// Slip threshold λ1 that starts a dump once −a has been passed (and in every phase but the
+    /// dump's own: a wheel beyond λ1 is dumped), in [0, 1]. Default 0.15 (just below the peak of
+    /// dry asphalt, 0.17; past the flat peaks of wet asphalt and snow, where µ(0.15) ≥ 0.97 µ*).
     pub slip_threshold: f64,
-    /// Pressure build rate (phase +A), Pa/s. Default 1500 bar/s.
+    /// Pressure build rate of phase 5 (+A), Pa/s, > 0. Default 1500 bar/s.
     pub build_rate_pa_per_s: f64,
-    /// Pressure dump rate, Pa/s. Default 1500 bar/s.
+    /// Smallest dump, as a rate, Pa/s, > 0: a dump pulse (phases 3 and 8) lowers the command by
+    /// at least this × the sample time. Default 1500 bar/s (15 bar per 10-ms sample; 500 bar/s
+    /// locked 13 of the 294 matrix runs instead of 9, on jumps from dry asphalt to ice).
     pub dump_rate_pa_per_s: f64,
-    /// Stepped re-application: size of one pressure step, Pa. Default 5 bar.
+    /// Phase 7: largest re-application step, Pa, > 0. Default 5 bar.
     pub step_pa: f64,
-    /// Stepped re-application: samples between steps (≥ 1; the pressure holds in between).
-    /// Default 2 (5 bar every 20 ms).
+    /// Phase 7: samples between steps (≥ 1; the pressure holds in between). Default 2 (a step
+    /// every 20 ms).
     pub step_interval_samples: u32,
     /// Below this estimated belt speed the driver's demand passes straight through, m/s.
     /// Default 3 m/s.
@@ -70,15 +82,37 @@ pub struct BoschParams {
     /// default: 0.08 raises the utilisation at 5–7 m/s by 0.1–0.3 but lets the first application
     /// lock the wheel on snow and ice below 25 m/s (0.05–0.47 s on the real bench).
     pub cap_engage_slip: f64,
-    /// NEW accel filter
+    /// Wheel acceleration: mean of the last `accel_filter_samples` raw differences
+    /// (ω_k − ω_k−1)/tm, plus one more sample per `accel_filter_speed_mps` of v̂; in
+    /// [1, [`MAX_ACCEL_FILTER_SAMPLES`]]. Default 1 (no filter at low speed: each sample of delay
+    /// lets the wheel run further past the peak).
     pub accel_filter_samples: u32,
-    /// NEW dump pulse fraction of P_lock
+    /// See `accel_filter_samples`, m/s, ≥ 0 (0 = a fixed length). Default 20 m/s (2 samples from
+    /// 20 m/s, 3 from 40 m/s): the period-timing jitter of the notched disc puts noise ∝ ω² on the
+    /// acceleration (≈ ±14 m/s² RMS at 27 m/s, ±45 m/s² at 45 m/s), which at 45–55 m/s tripped
+    /// −a every few samples (ε 0.25–0.3 on dry asphalt from 55 m/s without it).
+    pub accel_filter_speed_mps: f64,
+    /// Phases 3 and 8: one dump pulse lowers the command by this fraction of P_lock (the pressure
+    /// held when the dump began), in (0, 1]. Default 0.25 (dry asphalt: ≈ 18 bar).
     pub dump_step_fraction: f64,
-    /// NEW samples between dump pulses
+    /// Phases 3 and 8: samples from one dump pulse to the next while ŝ ≤ `runaway_slip` (≥ 1; the
+    /// command holds in between). Default 3: the valve's 10-ms dead time + 20-ms lag and one
+    /// sample of sensing pass before a pulse shows in the wheel's acceleration (with 2 the
+    /// second pulse came before the first was seen: ε 0.82–0.89 on the paper tests).
     pub dump_interval_samples: u32,
-    /// NEW phase-4 hold timeout
+    /// Phases 3 and 8: above this ŝ the wheel is running away (e.g. after a jump to lower µ) and
+    /// a dump pulse is given every sample, in [0, 1]. Default 0.25 (0.2: 8 of 294 matrix runs
+    /// locked but ε 0.86 on Fig. 14; 0.3–0.4: 12–14 locked).
+    pub runaway_slip: f64,
+    /// Phase 4: if +a is not reached within this time while ŝ ≤ λ1, the stepped rise (7)
+    /// begins, s, > 0. Default 0.05 s (the dump was just deep enough: the wheel is stable;
+    /// 0.1 s cost 0.01–0.02 of ε on the paper tests).
     pub hold_timeout_s: f64,
-    /// NEW first re-application pulse
+    /// Phase 7: its first pulse raises the command to at least this fraction of P_lock, in
+    /// [0, 1] (0 = off). Default 0.85 (a design choice standing in for the book's adaptive
+    /// pulse trains, which start the re-application from what the last cycle learned): with 0,
+    /// ε on the paper tests fell to 0.83–0.89 and Fig. 15 locked 0.05 s; 0.9 locked Fig. 16
+    /// for 0.12 s.
     pub reapply_fraction: f64,
 }
 
@@ -88,7 +122,7 @@ impl Default for BoschParams {
             model: BenchModel::default(),
             sample_time_s: 0.01,
             estimator: ObserverParams::default(),
-            decel_threshold_mps2: 15.0,
+            decel_threshold_mps2: 25.0,
             accel_threshold_mps2: 5.0,
             high_accel_threshold_mps2: 40.0,
             slip_threshold: 0.15,
@@ -104,9 +138,11 @@ impl Default for BoschParams {
             cap_mu_decay_per_s: 0.5,
             cap_release_slip: 0.2,
             cap_engage_slip: 0.0,
-            accel_filter_samples: 2,
-            dump_step_fraction: 0.2,
-            dump_interval_samples: 2,
+            accel_filter_samples: 1,
+            accel_filter_speed_mps: 20.0,
+            dump_step_fraction: 0.25,
+            dump_interval_samples: 3,
+            runaway_slip: 0.25,
             hold_timeout_s: 0.05,
             reapply_fraction: 0.85,
         }
@@ -114,6 +150,17 @@ impl Default for BoschParams {
 }
 
 impl BoschParams {
+    /// Samples in the wheel-acceleration mean at the estimated speed `v_mps`.
+    fn accel_filter_len(&self, v_mps: f64) -> usize {
+        let extra = if self.accel_filter_speed_mps > 0.0 && v_mps.is_finite() {
+            (v_mps.max(0.0) / self.accel_filter_speed_mps).floor()
+        } else {
+            0.0
+        };
+        ((f64::from(self.accel_filter_samples) + extra) as usize)
+            .min(MAX_ACCEL_FILTER_SAMPLES as usize)
+    }
+
     /// Checks every field.
     ///
     /// # Errors
@@ -178,6 +225,41 @@ impl BoschParams {
             });
         }
         check_positive(C, "lock_memory_s", self.lock_memory_s)?;
+        if !(1..=MAX_ACCEL_FILTER_SAMPLES).contains(&self.accel_filter_samples) {
+            return Err(ControlError::InvalidParam {
+                controller: C,
+                field: "accel_filter_samples",
+                value: f64::from(self.accel_filter_samples),
+                reason: "must be in [1, 8]",
+            });
+        }
+        check_non_negative(C, "accel_filter_speed_mps", self.accel_filter_speed_mps)?;
+        check_range(
+            C,
+            "dump_step_fraction",
+            self.dump_step_fraction,
+            f64::MIN_POSITIVE,
+            1.0,
+            "must be in (0, 1]",
+        )?;
+        if self.dump_interval_samples == 0 {
+            return Err(ControlError::InvalidParam {
+                controller: C,
+                field: "dump_interval_samples",
+                value: 0.0,
+                reason: "must be >= 1",
+            });
+        }
+        check_range(C, "runaway_slip", self.runaway_slip, 0.0, 1.0, "must be in [0, 1]")?;
+        check_positive(C, "hold_timeout_s", self.hold_timeout_s)?;
+        check_range(
+            C,
+            "reapply_fraction",
+            self.reapply_fraction,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
         crate::baseline::validate_cap(
             C,
             self.slip_rate_limit_per_s,
@@ -253,16 +335,23 @@ impl AccelFilter {
         }
     }
 
-    /// Adds a sample (`NaN` empties the window) and returns the mean, `NaN` while empty.
+    /// Adds a sample (`NaN` empties the window) and returns the mean of the last `n` samples
+    /// (fewer while the window fills), `NaN` while empty.
     fn push(&mut self, x: f64, n: usize) -> f64 {
+        const CAP: usize = MAX_ACCEL_FILTER_SAMPLES as usize;
         if !x.is_finite() {
             *self = Self::new();
             return f64::NAN;
         }
         self.buf[self.next] = x;
-        self.next = (self.next + 1) % n;
-        self.len = (self.len + 1).min(n);
-        self.buf[..self.len].iter().sum::<f64>() / self.len as f64
+        self.next = (self.next + 1) % CAP;
+        self.len = (self.len + 1).min(CAP);
+        let n = n.clamp(1, self.len);
+        let mut sum = 0.0;
+        for k in 1..=n {
+            sum += self.buf[(self.next + CAP - k) % CAP];
+        }
+        sum / n as f64
     }
 }
 
@@ -453,7 +542,9 @@ impl Bosch {
             B::Build => ceiling,
             B::HoldDecel | B::HoldAccel | B::HoldHigh => held_pa,
             B::Dump | B::DumpDirect => {
-                let pulse = self.samples_since_pulse == 0;
+                // Every sample while the wheel runs away (ŝ > runaway_slip), else one pulse per
+                // dump_interval_samples (the hydraulics need that long to show its effect).
+                let pulse = self.samples_since_pulse == 0 || slip > p.runaway_slip;
                 self.samples_since_pulse += 1;
                 if self.samples_since_pulse >= p.dump_interval_samples {
                     self.samples_since_pulse = 0;
@@ -544,7 +635,7 @@ impl Controller for Bosch {
         );
         let accel_mps2 = self.accel.push(
             obs.wheel_accel_rad_s2 * self.params.model.rolling_radius_m,
-            self.params.accel_filter_samples as usize,
+            p.accel_filter_len(obs.belt_speed_mps),
         );
         let command = if input.omega_rad_s.is_none() || !obs.initialised {
             held

@@ -168,8 +168,9 @@ fn bosch_hold_keeps_the_caliper_pressure_not_the_demand() {
         c.step(&meas, 0.01, &mut sig);
     }
     assert_eq!(c.phase(), BoschPhase::Build);
-    // −20 m/s² at the rim: past −a = 15 m/s², slip still small.
-    omega -= 20.0 * 0.01 / 0.28;
+    // −80 m/s² at the rim: past −a = 25 m/s² even in the two-sample mean used at this speed
+    // (−40 m/s²); slip still small.
+    omega -= 80.0 * 0.01 / 0.28;
     meas.t_s = 0.03;
     meas.wheel_omega_rad_s = omega;
     meas.brake_pressure_pa = 4.0e6;
@@ -252,4 +253,118 @@ fn oracle_does_not_lock_on_ice_at_low_speed() {
             "oracle on ice from {v0} m/s: median slip {slip}"
         );
     }
+}
+
+/// Records the Bosch phase of every sample (test-only wrapper: the log allocates).
+struct PhaseLog {
+    inner: Bosch,
+    phases: Vec<u8>,
+}
+
+impl Controller for PhaseLog {
+    fn name(&self) -> &'static str {
+        "bosch"
+    }
+    fn reset(&mut self) {
+        self.inner.reset();
+        self.phases.clear();
+    }
+    fn step(
+        &mut self,
+        meas: &Measurement,
+        dt_s: f64,
+        signals: &mut Signals,
+    ) -> absbench_core::BrakeCommand {
+        let cmd = self.inner.step(meas, dt_s, signals);
+        self.phases.push(self.inner.phase().number());
+        cmd
+    }
+}
+
+/// The transitions the Bosch cycle allows (phase numbers of the book's cycle, `BoschPhase` docs).
+const BOSCH_EDGES: [(u8, u8); 16] = [
+    (1, 2),
+    (1, 3),
+    (2, 1),
+    (2, 3),
+    (2, 7),
+    (3, 4),
+    (4, 3),
+    (4, 5),
+    (4, 7),
+    (5, 6),
+    (6, 5),
+    (6, 7),
+    (7, 1),
+    (7, 3),
+    (7, 8),
+    (8, 4),
+];
+
+/// Regression for the 8-phase cycle: on a dry stop from 27.2 m/s the phases follow the book's
+/// order (1 build → 2 hold at −a → 3 dump at λ1 → 4 hold → … → 7 stepped rise → 8 dump at −a →
+/// 4 …), every transition is one the cycle allows, and the cycle repeats. The previous law had
+/// six phases and no phase 8 (it went from −a in the stepped rise to a hold).
+#[test]
+fn bosch_visits_the_phases_of_the_book_in_order_on_a_dry_stop() {
+    let mut c = PhaseLog {
+        inner: bosch(),
+        phases: Vec::new(),
+    };
+    let r = run(&mut c, &|_| util::DRY, 27.2);
+    assert_eq!(util::lock_time_s(&r, 3.0), 0.0);
+    let mut seq: Vec<u8> = c.phases.clone();
+    seq.dedup();
+    for w in seq.windows(2) {
+        assert!(
+            BOSCH_EDGES.contains(&(w[0], w[1])),
+            "transition {} -> {} is not in the cycle: {seq:?}",
+            w[0],
+            w[1]
+        );
+    }
+    // The first cycle: build, hold at −a, dump at λ1, hold (possibly after re-builds at 2 → 1).
+    let first_dump = seq.iter().position(|&p| p == 3).expect("a dump at λ1");
+    assert!(seq[..first_dump].iter().all(|&p| p == 1 || p == 2), "{seq:?}");
+    assert_eq!(seq[first_dump + 1], 4, "{seq:?}");
+    // Later cycles: the stepped rise ends in a dump at −a (8), followed by the hold (4).
+    let eights = seq.windows(3).filter(|w| w == &[7, 8, 4]).count();
+    assert!(eights >= 3, "7 → 8 → 4 only {eights} times: {seq:?}");
+    for phase in 1..=8 {
+        assert!(seq.contains(&phase), "phase {phase} never visited: {seq:?}");
+    }
+}
+
+/// Regression: adhesion utilisation of the Bosch cycle on the paper's surface sequences (Figs.
+/// 14–16, from 27.2 m/s, µ jumps as in `scenarios/paper`) on the test bench of `util.rs`: at
+/// least 0.85 (the previous law: 0.80–0.90 on the real bench; its deep dumps and slow 5-bar steps
+/// from the bottom of each dump left the pressure far below the lock level).
+#[test]
+fn bosch_reaches_the_utilisation_target_on_the_paper_sequences() {
+    let cases: [(&str, Box<dyn Fn(f64) -> Surface>); 4] = [
+        ("dry", Box::new(|_| util::DRY)),
+        (
+            "fig14 dry -> wet @ 1.0 s",
+            Box::new(|t| if t < 1.0 { util::DRY } else { util::WET }),
+        ),
+        (
+            "fig15 wet -> snow @ 1.5 s",
+            Box::new(|t| if t < 1.5 { util::WET } else { util::SNOW }),
+        ),
+        (
+            "fig16 wet -> ice @ 1.0 s",
+            Box::new(|t| if t < 1.0 { util::WET } else { util::ICE }),
+        ),
+    ];
+    let mut c = bosch();
+    let mut failures = Vec::new();
+    for (name, surface) in cases {
+        let r = run(&mut c, surface.as_ref(), 27.2);
+        let lock = util::lock_time_s(&r, 3.0);
+        let eps = util::utilisation(&r, 3.0, 0.0, 99.0);
+        if lock > 0.0 || eps < 0.85 {
+            failures.push(format!("{name}: lock {lock} s, utilisation {eps:.3}"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
