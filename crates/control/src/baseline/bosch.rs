@@ -41,9 +41,11 @@ pub struct BoschParams {
     pub slip_threshold: f64,
     /// Pressure build rate of phase 5 (+A), Pa/s, > 0. Default 1500 bar/s.
     pub build_rate_pa_per_s: f64,
-    /// Smallest dump, as a rate, Pa/s, > 0: a dump pulse (phases 3 and 8) lowers the command by
-    /// at least this × the sample time. Default 1500 bar/s (15 bar per 10-ms sample; 500 bar/s
-    /// locked 13 of the 294 matrix runs instead of 9, on jumps from dry asphalt to ice).
+    /// Smallest dump of a runaway, as a rate, Pa/s, > 0: while ŝ > `runaway_slip` a dump pulse
+    /// (phases 3 and 8) lowers the command by at least this × the sample time. Default 1500 bar/s
+    /// (15 bar per 10-ms sample: a wheel that jumped from dry asphalt to ice must lose ≈ 65 bar
+    /// fast). Not applied below `runaway_slip`: on snow (P_lock ≈ 20 bar) 15-bar pulses dumped to
+    /// zero and the wheel spun up to zero slip every cycle.
     pub dump_rate_pa_per_s: f64,
     /// Phase 7: largest re-application step, Pa, > 0. Default 5 bar.
     pub step_pa: f64,
@@ -64,7 +66,9 @@ pub struct BoschParams {
     pub above_lock_slowdown: u32,
     /// The learned lock pressure is forgotten after this long without a dump, s (the surface may
     /// have changed: after a jump from ice to asphalt, steps of a tenth of the ice lock pressure
-    /// would take seconds to reach the new level). Default 0.15 s.
+    /// would take seconds to reach the new level). Default 0.3 s (a cycle on snow takes
+    /// 0.2–0.3 s: with 0.15 s the level was forgotten within each cycle and the 5-bar steps came
+    /// back, ε 0.87 on Fig. 14 instead of 0.90; 0.5 s: 0.87 on Figs. 15 and 16).
     pub lock_memory_s: f64,
     /// Slip-rate cap ṡ_max, 1/s (0 = off): the command never exceeds
     /// `P̂_hold + ṡ_max·Iw·v̂/(re·KB)` (the paper controller's guard, see the module docs).
@@ -93,26 +97,29 @@ pub struct BoschParams {
     /// −a every few samples (ε 0.25–0.3 on dry asphalt from 55 m/s without it).
     pub accel_filter_speed_mps: f64,
     /// Phases 3 and 8: one dump pulse lowers the command by this fraction of P_lock (the pressure
-    /// held when the dump began), in (0, 1]. Default 0.25 (dry asphalt: ≈ 18 bar).
+    /// held when the dump began), in (0, 1]. Default 0.25 (dry asphalt: ≈ 18 bar; 0.2 raised ε
+    /// on Fig. 13 but locked 16 of the 294 matrix runs instead of 7).
     pub dump_step_fraction: f64,
     /// Phases 3 and 8: samples from one dump pulse to the next while ŝ ≤ `runaway_slip` (≥ 1; the
     /// command holds in between). Default 3: the valve's 10-ms dead time + 20-ms lag and one
     /// sample of sensing pass before a pulse shows in the wheel's acceleration (with 2 the
-    /// second pulse came before the first was seen: ε 0.82–0.89 on the paper tests).
+    /// second pulse came before the first was seen: ε 0.86–0.90 on the paper tests and 11 of
+    /// the 294 matrix runs locked, instead of 7).
     pub dump_interval_samples: u32,
     /// Phases 3 and 8: above this ŝ the wheel is running away (e.g. after a jump to lower µ) and
-    /// a dump pulse is given every sample, in [0, 1]. Default 0.25 (0.2: 8 of 294 matrix runs
-    /// locked but ε 0.86 on Fig. 14; 0.3–0.4: 12–14 locked).
+    /// a dump pulse is given every sample, in [0, 1]. Default 0.25 (0.2: 4 of the 294 matrix
+    /// runs locked instead of 7, but ε fell to 0.87 on Fig. 14 and to 0.84 on wet → snow on the
+    /// test bench of the integration tests; 0.3–0.4: 12–14 locked).
     pub runaway_slip: f64,
     /// Phase 4: if +a is not reached within this time while ŝ ≤ λ1, the stepped rise (7)
     /// begins, s, > 0. Default 0.05 s (the dump was just deep enough: the wheel is stable;
-    /// 0.1 s cost 0.01–0.02 of ε on the paper tests).
+    /// 0.1 s cost 0.02 of ε on Fig. 13).
     pub hold_timeout_s: f64,
     /// Phase 7: its first pulse raises the command to at least this fraction of P_lock, in
-    /// [0, 1] (0 = off). Default 0.85 (a design choice standing in for the book's adaptive
+    /// [0, 1] (0 = off). Default 0.9 (a design choice standing in for the book's adaptive
     /// pulse trains, which start the re-application from what the last cycle learned): with 0,
-    /// ε on the paper tests fell to 0.83–0.89 and Fig. 15 locked 0.05 s; 0.9 locked Fig. 16
-    /// for 0.12 s.
+    /// ε on the paper tests fell to 0.83–0.89 and Fig. 16 locked 0.07 s; with 0.85 it was
+    /// 0.88–0.91, but 12 of the 294 matrix runs locked instead of 7).
     pub reapply_fraction: f64,
 }
 
@@ -133,7 +140,7 @@ impl Default for BoschParams {
             cutout_speed_mps: 3.0,
             step_lock_fraction: 0.1,
             above_lock_slowdown: 4,
-            lock_memory_s: 0.15,
+            lock_memory_s: 0.3,
             slip_rate_limit_per_s: 7.0,
             cap_mu_decay_per_s: 0.5,
             cap_release_slip: 0.2,
@@ -144,13 +151,14 @@ impl Default for BoschParams {
             dump_interval_samples: 3,
             runaway_slip: 0.25,
             hold_timeout_s: 0.05,
-            reapply_fraction: 0.85,
+            reapply_fraction: 0.9,
         }
     }
 }
 
 impl BoschParams {
-    /// Samples in the wheel-acceleration mean at the estimated speed `v_mps`.
+    /// Samples in the wheel-acceleration mean at the estimated speed `v_mps`
+    /// (`accel_filter_samples` + ⌊v/`accel_filter_speed_mps`⌋, at most 8).
     fn accel_filter_len(&self, v_mps: f64) -> usize {
         let extra = if self.accel_filter_speed_mps > 0.0 && v_mps.is_finite() {
             (v_mps.max(0.0) / self.accel_filter_speed_mps).floor()
@@ -250,7 +258,14 @@ impl BoschParams {
                 reason: "must be >= 1",
             });
         }
-        check_range(C, "runaway_slip", self.runaway_slip, 0.0, 1.0, "must be in [0, 1]")?;
+        check_range(
+            C,
+            "runaway_slip",
+            self.runaway_slip,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
         check_positive(C, "hold_timeout_s", self.hold_timeout_s)?;
         check_range(
             C,
@@ -372,7 +387,9 @@ impl AccelFilter {
 /// | 7 stepped | first pulse to `reapply_fraction`·P_lock, then +step every n samples | a_w < −a → 8; ŝ > λ1 → 3; the demand reached → 1 |
 /// | 8 dump | as 3 | as 3 |
 ///
-/// P_lock is the pressure held when the last dump began (the wheel became unstable there).
+/// P_lock is the lower of the command and the measured caliper pressure when the last dump began
+/// (the wheel became unstable there; the caliper lags the command by the valve's dead time and
+/// lag). A dump pulse every `dump_interval_samples`, or every sample while ŝ > `runaway_slip`.
 ///
 /// Departures from the book's cycle, each needed on this bench (README): the dump goes on while a
 /// wheel that is not re-accelerating is still beyond λ1 (a locked wheel has a_w = 0 > −a, which
@@ -481,8 +498,7 @@ impl Bosch {
             B::HoldAccel if above_plus_big_a && !beyond_slip => B::BuildHigh,
             B::HoldAccel if !above_plus_a && beyond_slip => B::Dump,
             B::HoldAccel
-                if !above_plus_a
-                    && (self.seen_plus_a || self.phase_time_s >= p.hold_timeout_s) =>
+                if !above_plus_a && (self.seen_plus_a || self.phase_time_s >= p.hold_timeout_s) =>
             {
                 B::Stepped
             }
@@ -533,7 +549,8 @@ impl Bosch {
         self.lock_age_s += dt_s;
         if self.phase.dumping() && !previous.dumping() {
             // The wheel became unstable at this pressure: the lock level for the next cycle.
-            self.lock_pa = held_pa;
+            // The caliper lags the command (valve dead time and lag): the lower of the two.
+            self.lock_pa = measured_pa.map_or(held_pa, |m| held_pa.min(m.max(0.0)));
             self.lock_age_s = 0.0;
         } else if self.lock_age_s > p.lock_memory_s {
             self.lock_pa = f64::INFINITY;
@@ -544,7 +561,8 @@ impl Bosch {
             B::Dump | B::DumpDirect => {
                 // Every sample while the wheel runs away (ŝ > runaway_slip), else one pulse per
                 // dump_interval_samples (the hydraulics need that long to show its effect).
-                let pulse = self.samples_since_pulse == 0 || slip > p.runaway_slip;
+                let runaway = slip > p.runaway_slip;
+                let pulse = self.samples_since_pulse == 0 || runaway;
                 self.samples_since_pulse += 1;
                 if self.samples_since_pulse >= p.dump_interval_samples {
                     self.samples_since_pulse = 0;
@@ -555,7 +573,14 @@ impl Bosch {
                     } else {
                         held_pa
                     };
-                    held_pa - (p.dump_step_fraction * base).max(p.dump_rate_pa_per_s * dt_s)
+                    // The rate floor only for a runaway: on snow (P_lock ≈ 20 bar) 15 bar pulses
+                    // dumped to zero and the wheel spun up to zero slip every cycle.
+                    let floor = if runaway {
+                        p.dump_rate_pa_per_s * dt_s
+                    } else {
+                        0.0
+                    };
+                    held_pa - (p.dump_step_fraction * base).max(floor)
                 } else {
                     held_pa
                 }

@@ -325,7 +325,10 @@ fn bosch_visits_the_phases_of_the_book_in_order_on_a_dry_stop() {
     }
     // The first cycle: build, hold at −a, dump at λ1, hold (possibly after re-builds at 2 → 1).
     let first_dump = seq.iter().position(|&p| p == 3).expect("a dump at λ1");
-    assert!(seq[..first_dump].iter().all(|&p| p == 1 || p == 2), "{seq:?}");
+    assert!(
+        seq[..first_dump].iter().all(|&p| p == 1 || p == 2),
+        "{seq:?}"
+    );
     assert_eq!(seq[first_dump + 1], 4, "{seq:?}");
     // Later cycles: the stepped rise ends in a dump at −a (8), followed by the hold (4).
     let eights = seq.windows(3).filter(|w| w == &[7, 8, 4]).count();
