@@ -378,7 +378,7 @@ impl AccelFilter {
 ///
 /// | phase | pressure | leaves when |
 /// |---|---|---|
-/// | 1 build | driver's demand | a_w < −a → 2 |
+/// | 1 build | driver's demand | a_w < −a → 2; ŝ > λ1 → 3 |
 /// | 2 hold | held | ŝ > λ1 → 3; a_w > −a → 1 (first cycle) or 7 |
 /// | 3 dump | pulses of −`dump_step_fraction`·P_lock | a_w > −a and (ŝ < λ1 or a_w > +a) → 4 |
 /// | 4 hold | held | a_w > +A → 5; a_w < +a after +a (or after `hold_timeout_s`) → 7; a_w < +a and ŝ > λ1 → 3 |
@@ -394,10 +394,11 @@ impl AccelFilter {
 /// Departures from the book's cycle, each needed on this bench (README): the dump goes on while a
 /// wheel that is not re-accelerating is still beyond λ1 (a locked wheel has a_w = 0 > −a, which
 /// would otherwise end the dump at once, e.g. on ice); in phase 4 a wheel that stays beyond λ1
-/// without reaching +a is dumped again (the book's low-µ cycle); phase 5 builds only below λ1 (a
-/// wheel spinning up from a lock on snow exceeds +A at slip 0.6); and the sizes of the dump pulses
-/// and of the re-application steps are fractions of P_lock (what the book's adaptive pulse trains
-/// do from cycle to cycle).
+/// without reaching +a is dumped again (the book's low-µ cycle); ŝ > λ1 also dumps from phases 1
+/// and 7 (at low speed a wheel can pass the peak without reaching −a); phase 5 builds only below
+/// λ1 (a wheel spinning up from a lock on snow exceeds +A at slip 0.6); and the dump pulses and
+/// re-application steps are sized from P_lock (a design choice in place of the book's adaptive
+/// pulse trains).
 ///
 /// Low-µ and high → low µ handling: leaving phase 1 holds the *measured* caliper pressure (the
 /// inlet valve closes; the demand it was rising to is not what the caliper has); P_lock bounds
