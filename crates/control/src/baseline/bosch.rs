@@ -88,7 +88,7 @@ pub struct BoschParams {
     pub cap_engage_slip: f64,
     /// Wheel acceleration: mean of the last `accel_filter_samples` raw differences
     /// (ω_k − ω_k−1)/tm, plus one more sample per `accel_filter_speed_mps` of v̂; in
-    /// [1, [`MAX_ACCEL_FILTER_SAMPLES`]]. Default 1 (no filter at low speed: each sample of delay
+    /// [1, 8]. Default 1 (no filter at low speed: each sample of delay
     /// lets the wheel run further past the peak).
     pub accel_filter_samples: u32,
     /// See `accel_filter_samples`, m/s, ≥ 0 (0 = a fixed length). Default 20 m/s (2 samples from
@@ -331,7 +331,7 @@ impl BoschPhase {
 }
 
 /// Largest [`BoschParams::accel_filter_samples`].
-pub const MAX_ACCEL_FILTER_SAMPLES: u32 = 8;
+const MAX_ACCEL_FILTER_SAMPLES: u32 = 8;
 
 /// Moving mean of the last n wheel-acceleration samples (fixed storage, no allocation).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -368,6 +368,25 @@ impl AccelFilter {
         }
         sum / n as f64
     }
+}
+
+/// What one step of the phase machine works on.
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    /// Wheel circumferential acceleration (filtered), m/s².
+    accel_mps2: f64,
+    /// Estimated slip ŝ.
+    slip: f64,
+    /// The command held from the last sample, Pa.
+    held_pa: f64,
+    /// Measured brake pressure, Pa (`None` when invalid).
+    measured_pa: Option<f64>,
+    /// The driver's demand (clipped to the maximum), Pa.
+    demand_pa: f64,
+    /// The command's upper bound: demand and slip-rate cap, Pa.
+    ceiling: f64,
+    /// Sample time, s.
+    dt_s: f64,
 }
 
 /// The Bosch ABS control cycle (Bosch Automotive Handbook, "Antilock braking system (ABS)",
@@ -514,17 +533,17 @@ impl Bosch {
     }
 
     /// One transition of the phase machine and the command it gives.
-    fn advance(
-        &mut self,
-        accel_mps2: f64,
-        slip: f64,
-        mut held_pa: f64,
-        measured_pa: Option<f64>,
-        demand_pa: f64,
-        ceiling: f64,
-        dt_s: f64,
-    ) -> f64 {
+    fn advance(&mut self, s: &Sample) -> f64 {
         use BoschPhase as B;
+        let Sample {
+            accel_mps2,
+            slip,
+            mut held_pa,
+            measured_pa,
+            demand_pa,
+            ceiling,
+            dt_s,
+        } = *s;
         let previous = self.phase;
         self.phase = self.transition(accel_mps2, slip, held_pa, demand_pa);
         let p = &self.params;
@@ -669,15 +688,15 @@ impl Controller for Bosch {
             self.phase = BoschPhase::Build;
             ceiling
         } else if accel_mps2.is_finite() {
-            self.advance(
+            self.advance(&Sample {
                 accel_mps2,
-                obs.slip,
-                held,
-                input.pressure_pa,
-                ceiling,
-                ceiling.min(cap),
-                input.dt_s,
-            )
+                slip: obs.slip,
+                held_pa: held,
+                measured_pa: input.pressure_pa,
+                demand_pa: ceiling,
+                ceiling: ceiling.min(cap),
+                dt_s: input.dt_s,
+            })
         } else {
             // First valid sample after a gap: no acceleration yet.
             held

@@ -344,7 +344,8 @@ fn bosch_visits_the_phases_of_the_book_in_order_on_a_dry_stop() {
 /// from the bottom of each dump left the pressure far below the lock level).
 #[test]
 fn bosch_reaches_the_utilisation_target_on_the_paper_sequences() {
-    let cases: [(&str, Box<dyn Fn(f64) -> Surface>); 4] = [
+    type Sequence = (&'static str, Box<dyn Fn(f64) -> Surface>);
+    let cases: [Sequence; 4] = [
         ("dry", Box::new(|_| util::DRY)),
         (
             "fig14 dry -> wet @ 1.0 s",
