@@ -26,7 +26,7 @@ pub struct BoschParams {
     /// Deceleration threshold `a` (the −a switch), m/s², > 0. Default 25 m/s²: well above the
     /// largest belt deceleration µ*·g ≈ 11.5 m/s², since on this bench (re·KB/Iw = 3.5 m/s² per
     /// bar) every re-application step decelerates a stable wheel by a further 5–10 m/s² (15 m/s²
-    /// tripped at every step, and phase 8 then dumped far below the peak: ε 0.80 on Fig. 14).
+    /// tripped at every step, and phase 8 then dumped far below the peak: ε 0.77 on Fig. 14).
     pub decel_threshold_mps2: f64,
     /// Acceleration threshold `+a`, m/s², > 0. Default 5 m/s² (reached even on ice, where the
     /// wheel can re-accelerate at up to ≈ 10 m/s²; on dry asphalt it means the pressure is
@@ -94,7 +94,8 @@ pub struct BoschParams {
     /// See `accel_filter_samples`, m/s, ≥ 0 (0 = a fixed length). Default 20 m/s (2 samples from
     /// 20 m/s, 3 from 40 m/s): the period-timing jitter of the notched disc puts noise ∝ ω² on the
     /// acceleration (≈ ±14 m/s² RMS at 27 m/s, ±45 m/s² at 45 m/s), which at 45–55 m/s tripped
-    /// −a every few samples (ε 0.25–0.3 on dry asphalt from 55 m/s without it).
+    /// −a every few samples (without it ε was 0.35–0.43 from 45–55 m/s on dry asphalt, concrete
+    /// and cobblestone; with it 0.66–0.80).
     pub accel_filter_speed_mps: f64,
     /// Phases 3 and 8: one dump pulse lowers the command by this fraction of P_lock (the pressure
     /// held when the dump began), in (0, 1]. Default 0.25 (dry asphalt: ≈ 18 bar; 0.2 raised ε
@@ -109,7 +110,7 @@ pub struct BoschParams {
     /// Phases 3 and 8: above this ŝ the wheel is running away (e.g. after a jump to lower µ) and
     /// a dump pulse is given every sample, in [0, 1]. Default 0.25 (0.2: 4 of the 294 matrix
     /// runs locked instead of 7, but ε fell to 0.87 on Fig. 14 and to 0.84 on wet → snow on the
-    /// test bench of the integration tests; 0.3–0.4: 12–14 locked).
+    /// test bench of the integration tests; 0.3: the same 7, 0.4: 14 locked).
     pub runaway_slip: f64,
     /// Phase 4: if +a is not reached within this time while ŝ ≤ λ1, the stepped rise (7)
     /// begins, s, > 0. Default 0.05 s (the dump was just deep enough: the wheel is stable;
