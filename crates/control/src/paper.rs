@@ -230,7 +230,11 @@ pub(crate) fn load_systems(
         shipped::PRESSURE_FIS_NAME,
     )?;
     // The shape (and role) checks, once, here.
-    FuzzyBlock::new((*road.fis).clone(), &road.path, Role::RoadType(params.road_input))?;
+    FuzzyBlock::new(
+        (*road.fis).clone(),
+        &road.path,
+        Role::RoadType(params.road_input),
+    )?;
     FuzzyBlock::new((*pressure.fis).clone(), &pressure.path, Role::Pressure)?;
     Ok((road, pressure))
 }

@@ -1,16 +1,20 @@
-//! `bosch`: the classic ABS phase logic (wheel deceleration / acceleration thresholds and slip).
+//! `bosch`: the Bosch ABS control cycle (phases 1–8 on the wheel-deceleration thresholds −a, +a,
+//! +A and the slip threshold λ1), as described in the Bosch Automotive Handbook ("Antilock
+//! braking system (ABS)", control cycle on a high-µ road) and in Burckhardt, *Fahrwerktechnik:
+//! Radschlupf-Regelsysteme* (Vogel, 1993).
 
-use absbench_core::{BrakeCommand, Controller, Measurement, Signals, fault, units::BAR_TO_PA};
+use absbench_core::{BrakeCommand, Controller, Measurement, Signals, units::BAR_TO_PA};
 
-use super::{SlipRateCap, modulating};
+use super::modulating;
 use crate::error::{ControlError, check_non_negative, check_positive, check_range};
-use crate::estimate::{Observer, ObserverParams};
-use crate::input::InputGuard;
+use crate::estimate::ObserverParams;
+use crate::front_end::{CapSettings, FrontEnd};
 use crate::model::BenchModel;
 
 /// Parameters of [`Bosch`]. Thresholds are on the wheel's circumferential acceleration ω̇·re,
-/// computed from the measured ω. Defaults are a design choice for this bench (documented here and
-/// in the README), not Bosch's production numbers.
+/// computed from the measured ω. The books give the structure of the cycle, not its numbers:
+/// every threshold, step size and interval here is a design choice for this bench (each default
+/// is documented here and in the README, with the reason), not Bosch's production calibration.
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -26,36 +30,46 @@ pub struct BoschParams {
     pub sample_time_s: f64,
     /// The speed estimator used for the slip threshold (the paper's chain).
     pub estimator: ObserverParams,
-    /// Deceleration threshold `a` (the −a switch), m/s², > 0. Default 15 m/s² (above the largest
-    /// belt deceleration µ*·g ≈ 11.5 m/s², so a wheel that merely follows the belt never trips it).
+    /// Deceleration threshold `a` (the −a switch), m/s², > 0. Default 25 m/s²: well above the
+    /// largest belt deceleration µ*·g ≈ 11.5 m/s², since on this bench (re·KB/Iw = 3.5 m/s² per
+    /// bar) every re-application step decelerates a stable wheel by a further 5–10 m/s² (15 m/s²
+    /// tripped at every step, and phase 8 then dumped far below the peak: ε 0.77 on Fig. 14).
     pub decel_threshold_mps2: f64,
-    /// Acceleration threshold `+a`, m/s². Default 5 m/s² (reached even on ice, where the wheel can
-    /// re-accelerate at up to ≈ 10 m/s²).
+    /// Acceleration threshold `+a`, m/s², > 0. Default 5 m/s² (reached even on ice, where the
+    /// wheel can re-accelerate at up to ≈ 10 m/s²; on dry asphalt it means the pressure is
+    /// ≈ 1.5 bar below what the friction balances).
     pub accel_threshold_mps2: f64,
-    /// High acceleration threshold `+A`, m/s² (> `+a`). Default 40 m/s².
+    /// High acceleration threshold `+A`, m/s² (≥ `+a`). Default 40 m/s² (≈ 11 bar below the
+    /// balance pressure: the dump went too deep, build fast).
     pub high_accel_threshold_mps2: f64,
-    /// Slip threshold λ1 that starts a dump once −a has been passed. Default 0.15.
+    /// Slip threshold λ1 that starts a dump once −a has been passed (and in every phase but the
+    /// dump's own: a wheel beyond λ1 is dumped), in [0, 1]. Default 0.15 (just below the peak of
+    /// dry asphalt, 0.17; past the flat peaks of wet asphalt and snow, where µ(0.15) ≥ 0.97 µ*).
     pub slip_threshold: f64,
-    /// Pressure build rate (phase +A), Pa/s. Default 1500 bar/s.
+    /// Pressure build rate of phase 5 (+A), Pa/s, > 0. Default 1500 bar/s.
     #[cfg_attr(
         feature = "serde",
         serde(rename = "build_rate_bar_per_s", with = "crate::serde_units::bar")
     )]
     pub build_rate_pa_per_s: f64,
-    /// Pressure dump rate, Pa/s. Default 1500 bar/s.
+    /// Smallest dump of a runaway, as a rate, Pa/s, > 0: while ŝ > `runaway_slip` a dump pulse
+    /// (phases 3 and 8) lowers the command by at least this × the sample time. Default 1500 bar/s
+    /// (15 bar per 10-ms sample: a wheel that jumped from dry asphalt to ice must lose ≈ 65 bar
+    /// fast). Not applied below `runaway_slip`: on snow (P_lock ≈ 20 bar) 15-bar pulses dumped to
+    /// zero and the wheel spun up to zero slip every cycle.
     #[cfg_attr(
         feature = "serde",
         serde(rename = "dump_rate_bar_per_s", with = "crate::serde_units::bar")
     )]
     pub dump_rate_pa_per_s: f64,
-    /// Stepped re-application: size of one pressure step, Pa. Default 5 bar.
+    /// Phase 7: largest re-application step, Pa, > 0. Default 5 bar.
     #[cfg_attr(
         feature = "serde",
         serde(rename = "step_bar", with = "crate::serde_units::bar")
     )]
     pub step_pa: f64,
-    /// Stepped re-application: samples between steps (≥ 1; the pressure holds in between).
-    /// Default 2 (5 bar every 20 ms).
+    /// Phase 7: samples between steps (≥ 1; the pressure holds in between). Default 2 (a step
+    /// every 20 ms).
     pub step_interval_samples: u32,
     /// Below this estimated belt speed the driver's demand passes straight through, m/s.
     /// Default 3 m/s.
@@ -71,7 +85,9 @@ pub struct BoschParams {
     pub above_lock_slowdown: u32,
     /// The learned lock pressure is forgotten after this long without a dump, s (the surface may
     /// have changed: after a jump from ice to asphalt, steps of a tenth of the ice lock pressure
-    /// would take seconds to reach the new level). Default 0.15 s.
+    /// would take seconds to reach the new level). Default 0.3 s (a cycle on snow takes
+    /// 0.2–0.3 s: with 0.15 s the level was forgotten within each cycle and the 5-bar steps came
+    /// back, ε 0.87 on Fig. 14 instead of 0.90; 0.5 s: 0.87 on Figs. 15 and 16).
     pub lock_memory_s: f64,
     /// Slip-rate cap ṡ_max, 1/s (0 = off): the command never exceeds
     /// `P̂_hold + ṡ_max·Iw·v̂/(re·KB)` (the paper controller's guard, see the module docs).
@@ -89,6 +105,42 @@ pub struct BoschParams {
     /// default: 0.08 raises the utilisation at 5–7 m/s by 0.1–0.3 but lets the first application
     /// lock the wheel on snow and ice below 25 m/s (0.05–0.47 s on the real bench).
     pub cap_engage_slip: f64,
+    /// Wheel acceleration: mean of the last `accel_filter_samples` raw differences
+    /// (ω_k − ω_k−1)/tm, plus one more sample per `accel_filter_speed_mps` of v̂; in
+    /// [1, 8]. Default 1 (no filter at low speed: each sample of delay
+    /// lets the wheel run further past the peak).
+    pub accel_filter_samples: u32,
+    /// See `accel_filter_samples`, m/s, ≥ 0 (0 = a fixed length). Default 20 m/s (2 samples from
+    /// 20 m/s, 3 from 40 m/s): the period-timing jitter of the notched disc puts noise ∝ ω² on the
+    /// acceleration (≈ ±14 m/s² RMS at 27 m/s, ±45 m/s² at 45 m/s), which at 45–55 m/s tripped
+    /// −a every few samples (without it ε was 0.35–0.43 from 45–55 m/s on dry asphalt, concrete
+    /// and cobblestone; with it 0.66–0.80).
+    pub accel_filter_speed_mps: f64,
+    /// Phases 3 and 8: one dump pulse lowers the command by this fraction of P_lock (the pressure
+    /// held when the dump began), in (0, 1]. Default 0.25 (dry asphalt: ≈ 18 bar; 0.2 raised ε
+    /// on Fig. 13 but locked 16 of the 294 matrix runs instead of 7).
+    pub dump_step_fraction: f64,
+    /// Phases 3 and 8: samples from one dump pulse to the next while ŝ ≤ `runaway_slip` (≥ 1; the
+    /// command holds in between). Default 3: the valve's 10-ms dead time + 20-ms lag and one
+    /// sample of sensing pass before a pulse shows in the wheel's acceleration (with 2 the
+    /// second pulse came before the first was seen: ε 0.86–0.90 on the paper tests and 11 of
+    /// the 294 matrix runs locked, instead of 7).
+    pub dump_interval_samples: u32,
+    /// Phases 3 and 8: above this ŝ the wheel is running away (e.g. after a jump to lower µ) and
+    /// a dump pulse is given every sample, in [0, 1]. Default 0.25 (0.2: 4 of the 294 matrix
+    /// runs locked instead of 7, but ε fell to 0.87 on Fig. 14 and to 0.84 on wet → snow on the
+    /// test bench of the integration tests; 0.3: the same 7, 0.4: 14 locked).
+    pub runaway_slip: f64,
+    /// Phase 4: if +a is not reached within this time while ŝ ≤ λ1, the stepped rise (7)
+    /// begins, s, > 0. Default 0.05 s (the dump was just deep enough: the wheel is stable;
+    /// 0.1 s cost 0.02 of ε on Fig. 13).
+    pub hold_timeout_s: f64,
+    /// Phase 7: its first pulse raises the command to at least this fraction of P_lock, in
+    /// [0, 1] (0 = off). Default 0.9 (a design choice standing in for the book's adaptive
+    /// pulse trains, which start the re-application from what the last cycle learned): with 0,
+    /// ε on the paper tests fell to 0.83–0.89 and Fig. 16 locked 0.07 s; with 0.85 it was
+    /// 0.88–0.91, but 12 of the 294 matrix runs locked instead of 7).
+    pub reapply_fraction: f64,
 }
 
 impl Default for BoschParams {
@@ -97,7 +149,7 @@ impl Default for BoschParams {
             model: BenchModel::default(),
             sample_time_s: 0.01,
             estimator: ObserverParams::default(),
-            decel_threshold_mps2: 15.0,
+            decel_threshold_mps2: 25.0,
             accel_threshold_mps2: 5.0,
             high_accel_threshold_mps2: 40.0,
             slip_threshold: 0.15,
@@ -108,16 +160,45 @@ impl Default for BoschParams {
             cutout_speed_mps: 3.0,
             step_lock_fraction: 0.1,
             above_lock_slowdown: 4,
-            lock_memory_s: 0.15,
+            lock_memory_s: 0.3,
             slip_rate_limit_per_s: 7.0,
             cap_mu_decay_per_s: 0.5,
             cap_release_slip: 0.2,
             cap_engage_slip: 0.0,
+            accel_filter_samples: 1,
+            accel_filter_speed_mps: 20.0,
+            dump_step_fraction: 0.25,
+            dump_interval_samples: 3,
+            runaway_slip: 0.25,
+            hold_timeout_s: 0.05,
+            reapply_fraction: 0.9,
         }
     }
 }
 
 impl BoschParams {
+    /// The slip-rate cap's settings.
+    pub(crate) fn cap_settings(&self) -> CapSettings {
+        CapSettings {
+            limit_per_s: self.slip_rate_limit_per_s,
+            mu_decay_per_s: self.cap_mu_decay_per_s,
+            release_slip: self.cap_release_slip,
+            engage_slip: self.cap_engage_slip,
+        }
+    }
+
+    /// Samples in the wheel-acceleration mean at the estimated speed `v_mps`
+    /// (`accel_filter_samples` + ⌊v/`accel_filter_speed_mps`⌋, at most 8).
+    fn accel_filter_len(&self, v_mps: f64) -> usize {
+        let extra = if self.accel_filter_speed_mps > 0.0 && v_mps.is_finite() {
+            (v_mps.max(0.0) / self.accel_filter_speed_mps).floor()
+        } else {
+            0.0
+        };
+        ((f64::from(self.accel_filter_samples) + extra) as usize)
+            .min(MAX_ACCEL_FILTER_SAMPLES as usize)
+    }
+
     /// Checks every field.
     ///
     /// # Errors
@@ -182,37 +263,78 @@ impl BoschParams {
             });
         }
         check_positive(C, "lock_memory_s", self.lock_memory_s)?;
-        crate::baseline::validate_cap(
+        if !(1..=MAX_ACCEL_FILTER_SAMPLES).contains(&self.accel_filter_samples) {
+            return Err(ControlError::InvalidParam {
+                controller: C,
+                field: "accel_filter_samples",
+                value: f64::from(self.accel_filter_samples),
+                reason: "must be in [1, 8]",
+            });
+        }
+        check_non_negative(C, "accel_filter_speed_mps", self.accel_filter_speed_mps)?;
+        check_range(
             C,
-            self.slip_rate_limit_per_s,
-            self.cap_mu_decay_per_s,
-            self.cap_release_slip,
-            self.cap_engage_slip,
+            "dump_step_fraction",
+            self.dump_step_fraction,
+            f64::MIN_POSITIVE,
+            1.0,
+            "must be in (0, 1]",
         )?;
+        if self.dump_interval_samples == 0 {
+            return Err(ControlError::InvalidParam {
+                controller: C,
+                field: "dump_interval_samples",
+                value: 0.0,
+                reason: "must be >= 1",
+            });
+        }
+        check_range(
+            C,
+            "runaway_slip",
+            self.runaway_slip,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
+        check_positive(C, "hold_timeout_s", self.hold_timeout_s)?;
+        check_range(
+            C,
+            "reapply_fraction",
+            self.reapply_fraction,
+            0.0,
+            1.0,
+            "must be in [0, 1]",
+        )?;
+        self.cap_settings().validate(C)?;
         Ok(())
     }
 }
 
-/// The phases of the classic cycle (numbered as in the usual description of the Bosch ABS).
+/// The phases of the Bosch cycle, numbered as in the Bosch Automotive Handbook's high-µ control
+/// cycle (phases 1–8).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum BoschPhase {
-    /// 1: the driver's demand passes (initial build).
+    /// 1: pressure build (the driver's demand passes, bounded by the slip-rate cap).
     #[default]
     Build,
-    /// 2: −a passed; pressure held until the slip threshold is crossed (or the wheel recovers).
+    /// 2: −a passed: pressure held until the slip threshold λ1 is crossed.
     HoldDecel,
-    /// 3: dump while the wheel still decelerates beyond −a.
+    /// 3: λ1 crossed: pressure dump until the deceleration is back above −a.
     Dump,
-    /// 4: hold while the wheel re-accelerates.
+    /// 4: pressure held while the wheel re-accelerates (past +a).
     HoldAccel,
-    /// 5: +A exceeded: build fast while the acceleration stays above +A.
+    /// 5: +A exceeded: pressure build while the acceleration stays above +A.
     BuildHigh,
-    /// 6: stepped re-application (small steps with holds) until −a is passed again.
+    /// 6: below +A again: pressure held while the acceleration stays above +a.
+    HoldHigh,
+    /// 7: below +a: stepped (pulsed) pressure rise until −a is passed again.
     Stepped,
+    /// 8: −a passed during the stepped rise: pressure dump at once, without waiting for λ1.
+    DumpDirect,
 }
 
 impl BoschPhase {
-    /// The phase number 1–6.
+    /// The phase number 1–8.
     #[must_use]
     pub fn number(self) -> u8 {
         match self {
@@ -221,36 +343,111 @@ impl BoschPhase {
             Self::Dump => 3,
             Self::HoldAccel => 4,
             Self::BuildHigh => 5,
-            Self::Stepped => 6,
+            Self::HoldHigh => 6,
+            Self::Stepped => 7,
+            Self::DumpDirect => 8,
         }
+    }
+
+    fn dumping(self) -> bool {
+        matches!(self, Self::Dump | Self::DumpDirect)
     }
 }
 
-/// Classic phase-logic ABS (Bosch-style), on the wheel's circumferential acceleration
-/// `a_w = ω̇·re` (from the measured ω) and the estimated slip:
+/// Largest [`BoschParams::accel_filter_samples`].
+const MAX_ACCEL_FILTER_SAMPLES: u32 = 8;
+
+/// Moving mean of the last n wheel-acceleration samples (fixed storage, no allocation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct AccelFilter {
+    buf: [f64; MAX_ACCEL_FILTER_SAMPLES as usize],
+    len: usize,
+    next: usize,
+}
+
+impl AccelFilter {
+    const fn new() -> Self {
+        Self {
+            buf: [0.0; MAX_ACCEL_FILTER_SAMPLES as usize],
+            len: 0,
+            next: 0,
+        }
+    }
+
+    /// Adds a sample (`NaN` empties the window) and returns the mean of the last `n` samples
+    /// (fewer while the window fills), `NaN` while empty.
+    fn push(&mut self, x: f64, n: usize) -> f64 {
+        const CAP: usize = MAX_ACCEL_FILTER_SAMPLES as usize;
+        if !x.is_finite() {
+            *self = Self::new();
+            return f64::NAN;
+        }
+        self.buf[self.next] = x;
+        self.next = (self.next + 1) % CAP;
+        self.len = (self.len + 1).min(CAP);
+        let n = n.clamp(1, self.len);
+        let mut sum = 0.0;
+        for k in 1..=n {
+            sum += self.buf[(self.next + CAP - k) % CAP];
+        }
+        sum / n as f64
+    }
+}
+
+/// What one step of the phase machine works on.
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    /// Wheel circumferential acceleration (filtered), m/s².
+    accel_mps2: f64,
+    /// Estimated slip ŝ.
+    slip: f64,
+    /// The command held from the last sample, Pa.
+    held_pa: f64,
+    /// Measured brake pressure, Pa (`None` when invalid).
+    measured_pa: Option<f64>,
+    /// The driver's demand (clipped to the maximum), Pa.
+    demand_pa: f64,
+    /// The command's upper bound: demand and slip-rate cap, Pa.
+    ceiling: f64,
+    /// Sample time, s.
+    dt_s: f64,
+}
+
+/// The Bosch ABS control cycle (Bosch Automotive Handbook, "Antilock braking system (ABS)",
+/// control cycle on a high-µ road; Burckhardt, *Fahrwerktechnik: Radschlupf-Regelsysteme*,
+/// Vogel 1993): phase logic on the wheel's circumferential acceleration `a_w = ω̇·re` (from the
+/// measured ω, mean over [`BoschParams::accel_filter_samples`] samples) with the thresholds −a,
+/// +a and +A, and on the estimated slip with the threshold λ1:
 ///
 /// | phase | pressure | leaves when |
 /// |---|---|---|
-/// | 1 build | driver's demand | a_w < −a → 2 |
-/// | 2 hold | held | ŝ > λ1 → 3; a_w > −a → 6 |
-/// | 3 dump | −dump rate | a_w > −a and (ŝ < λ1 or a_w > +a) → 4 |
-/// | 4 hold | held | a_w > +A → 5; a_w < +a → 3 if ŝ > λ1, else 6 |
-/// | 5 build | +build rate | a_w < +A → 4 |
-/// | 6 stepped | +step every n samples | ŝ > λ1 → 3; a_w < −a → 2; reaches the demand → 1 |
+/// | 1 build | driver's demand | a_w < −a → 2; ŝ > λ1 → 3 |
+/// | 2 hold | held | ŝ > λ1 → 3; a_w > −a → 1 (first cycle) or 7 |
+/// | 3 dump | pulses of −`dump_step_fraction`·P_lock | a_w > −a and (ŝ < λ1 or a_w > +a) → 4 |
+/// | 4 hold | held | a_w > +A → 5; a_w < +a after +a (or after `hold_timeout_s`) → 7; a_w < +a and ŝ > λ1 → 3 |
+/// | 5 build | +build rate | a_w < +A → 6 |
+/// | 6 hold | held | a_w < +a → 7; a_w > +A → 5 |
+/// | 7 stepped | first pulse to `reapply_fraction`·P_lock, then +step every n samples | a_w < −a → 8; ŝ > λ1 → 3; the demand reached → 1 |
+/// | 8 dump | as 3 | as 3 |
 ///
-/// Two departures from the textbook cycle, both needed on this bench and both documented in the
-/// README: the dump continues while a wheel that is not re-accelerating is still beyond λ1 (a
-/// locked wheel has a_w = 0, which would otherwise end the dump at once, e.g. on ice), and −a
-/// during stepped re-application leads to a hold (phase 2), not straight to a dump: here the
-/// wheel decelerates beyond −a at every pressure step, long before the peak of the curve.
+/// P_lock is the lower of the command and the measured caliper pressure when the last dump began
+/// (the wheel became unstable there; the caliper lags the command by the valve's dead time and
+/// lag). A dump pulse every `dump_interval_samples`, or every sample while ŝ > `runaway_slip`.
+///
+/// Departures from the book's cycle, each needed on this bench (README): the dump goes on while a
+/// wheel that is not re-accelerating is still beyond λ1 (a locked wheel has a_w = 0 > −a, which
+/// would otherwise end the dump at once, e.g. on ice); in phase 4 a wheel that stays beyond λ1
+/// without reaching +a is dumped again (the book's low-µ cycle); ŝ > λ1 also dumps from phases 1
+/// and 7 (at low speed a wheel can pass the peak without reaching −a); phase 5 builds only below
+/// λ1 (a wheel spinning up from a lock on snow exceeds +A at slip 0.6); and the dump pulses and
+/// re-application steps are sized from P_lock (a design choice in place of the book's adaptive
+/// pulse trains).
 ///
 /// Low-µ and high → low µ handling: leaving phase 1 holds the *measured* caliper pressure (the
-/// inlet valve closes; the demand it was rising to is not what the caliper has); phase 5 (+A)
-/// builds only below λ1; the pressure held when the wheel last ran past λ1 is learned as the lock
-/// level, which bounds the re-application steps ([`BoschParams::step_lock_fraction`]) and slows
-/// them above it ([`BoschParams::above_lock_slowdown`]) until it is forgotten
-/// ([`BoschParams::lock_memory_s`]); every phase is bounded by the slip-rate cap
-/// ([`BoschParams::slip_rate_limit_per_s`]).
+/// inlet valve closes; the demand it was rising to is not what the caliper has); P_lock bounds
+/// the re-application steps ([`BoschParams::step_lock_fraction`]) and slows them above it
+/// ([`BoschParams::above_lock_slowdown`]) until it is forgotten ([`BoschParams::lock_memory_s`]);
+/// every phase is bounded by the slip-rate cap ([`BoschParams::slip_rate_limit_per_s`]).
 ///
 /// Below the cut-out speed the demand passes through. An invalid wheel speed holds the command.
 /// The current phase is available from [`Bosch::phase`]; the signals carry µ̂, v̂, ŝ and the slip
@@ -270,16 +467,20 @@ impl BoschPhase {
 #[derive(Debug, Clone)]
 pub struct Bosch {
     params: BoschParams,
-    guard: InputGuard,
-    observer: Observer,
+    front: FrontEnd,
     phase: BoschPhase,
     command_pa: Option<f64>,
-    samples_since_step: u32,
-    /// Pressure held when the wheel last ran past λ1 (learned lock level), Pa; ∞ until learned.
+    /// Samples since the last re-application step (phase 7) or dump pulse (phases 3 and 8).
+    samples_since_pulse: u32,
+    /// Time in the current phase, s.
+    phase_time_s: f64,
+    /// Whether +a has been exceeded in the current phase 4.
+    seen_plus_a: bool,
+    /// Pressure held when the last dump began (learned lock level), Pa; ∞ until learned.
     lock_pa: f64,
     /// Time since the lock level was learned, s.
     lock_age_s: f64,
-    cap: SlipRateCap,
+    accel: AccelFilter,
 }
 
 impl Bosch {
@@ -292,14 +493,20 @@ impl Bosch {
         params.validate()?;
         Ok(Self {
             params: *params,
-            guard: InputGuard::new(&params.model, params.sample_time_s),
-            observer: Observer::new(&params.model, &params.estimator),
+            front: FrontEnd::new(
+                &params.model,
+                params.sample_time_s,
+                &params.estimator,
+                params.cap_settings(),
+            ),
             phase: BoschPhase::Build,
             command_pa: None,
-            samples_since_step: 0,
+            samples_since_pulse: 0,
+            phase_time_s: 0.0,
+            seen_plus_a: false,
             lock_pa: f64::INFINITY,
             lock_age_s: 0.0,
-            cap: SlipRateCap::default(),
+            accel: AccelFilter::new(),
         })
     }
 
@@ -309,39 +516,62 @@ impl Bosch {
         self.phase
     }
 
-    /// One transition of the phase machine and the command it gives.
-    fn advance(
-        &mut self,
-        accel_mps2: f64,
-        slip: f64,
-        mut held_pa: f64,
-        measured_pa: Option<f64>,
-        ceiling: f64,
-        dt_s: f64,
-    ) -> f64 {
+    /// The next phase from the current one.
+    fn transition(&self, accel_mps2: f64, slip: f64, held_pa: f64, demand_pa: f64) -> BoschPhase {
+        use BoschPhase as B;
         let p = &self.params;
         let below_minus_a = accel_mps2 < -p.decel_threshold_mps2;
-        use BoschPhase as B;
+        let above_plus_a = accel_mps2 > p.accel_threshold_mps2;
+        let above_plus_big_a = accel_mps2 > p.high_accel_threshold_mps2;
         let beyond_slip = slip > p.slip_threshold;
-        let previous = self.phase;
-        self.phase = match self.phase {
+        match self.phase {
+            B::Build if beyond_slip => B::Dump,
             B::Build if below_minus_a => B::HoldDecel,
             B::HoldDecel if beyond_slip => B::Dump,
-            B::HoldDecel if !below_minus_a => B::Stepped,
-            B::Dump if !below_minus_a && (!beyond_slip || accel_mps2 > p.accel_threshold_mps2) => {
+            // The wheel took the pressure step and is stable: build on (first cycle) or go on
+            // with the stepped rise.
+            B::HoldDecel if !below_minus_a => {
+                if self.lock_pa.is_finite() {
+                    B::Stepped
+                } else {
+                    B::Build
+                }
+            }
+            B::Dump | B::DumpDirect if !below_minus_a && (!beyond_slip || above_plus_a) => {
                 B::HoldAccel
             }
-            B::HoldAccel if accel_mps2 > p.high_accel_threshold_mps2 && !beyond_slip => {
-                B::BuildHigh
+            B::HoldAccel if above_plus_big_a && !beyond_slip => B::BuildHigh,
+            B::HoldAccel if !above_plus_a && beyond_slip => B::Dump,
+            B::HoldAccel
+                if !above_plus_a && (self.seen_plus_a || self.phase_time_s >= p.hold_timeout_s) =>
+            {
+                B::Stepped
             }
-            B::HoldAccel if accel_mps2 < p.accel_threshold_mps2 && beyond_slip => B::Dump,
-            B::HoldAccel if accel_mps2 < p.accel_threshold_mps2 => B::Stepped,
-            B::BuildHigh if accel_mps2 < p.high_accel_threshold_mps2 => B::HoldAccel,
+            B::BuildHigh if !above_plus_big_a => B::HoldHigh,
+            B::HoldHigh if above_plus_big_a && !beyond_slip => B::BuildHigh,
+            B::HoldHigh if !above_plus_a => B::Stepped,
             B::Stepped if beyond_slip => B::Dump,
-            B::Stepped if below_minus_a => B::HoldDecel,
-            B::Stepped if held_pa >= ceiling => B::Build,
+            B::Stepped if below_minus_a => B::DumpDirect,
+            B::Stepped if held_pa >= demand_pa => B::Build,
             other => other,
-        };
+        }
+    }
+
+    /// One transition of the phase machine and the command it gives.
+    fn advance(&mut self, s: &Sample) -> f64 {
+        use BoschPhase as B;
+        let Sample {
+            accel_mps2,
+            slip,
+            mut held_pa,
+            measured_pa,
+            demand_pa,
+            ceiling,
+            dt_s,
+        } = *s;
+        let previous = self.phase;
+        self.phase = self.transition(accel_mps2, slip, held_pa, demand_pa);
+        let p = &self.params;
         if previous == B::Build
             && self.phase != B::Build
             && let Some(measured_pa) = measured_pa
@@ -350,32 +580,73 @@ impl Bosch {
             // the demand it was still rising towards.
             held_pa = held_pa.min(measured_pa.max(0.0));
         }
+        let entered = self.phase != previous;
+        if entered {
+            self.phase_time_s = 0.0;
+            self.samples_since_pulse = 0;
+            self.seen_plus_a = false;
+        } else {
+            self.phase_time_s += dt_s;
+        }
+        if self.phase == B::HoldAccel && accel_mps2 > p.accel_threshold_mps2 {
+            self.seen_plus_a = true;
+        }
         self.lock_age_s += dt_s;
-        if self.phase == B::Dump && previous != B::Dump {
-            // The wheel ran past λ1 at this pressure: the lock level for the next re-application.
-            self.lock_pa = held_pa;
+        if self.phase.dumping() && !previous.dumping() {
+            // The wheel became unstable at this pressure: the lock level for the next cycle.
+            // The caliper lags the command (valve dead time and lag): the lower of the two.
+            self.lock_pa = measured_pa.map_or(held_pa, |m| held_pa.min(m.max(0.0)));
             self.lock_age_s = 0.0;
         } else if self.lock_age_s > p.lock_memory_s {
             self.lock_pa = f64::INFINITY;
         }
-        if self.phase != B::Stepped {
-            self.samples_since_step = 0;
-        }
         match self.phase {
             B::Build => ceiling,
-            B::HoldDecel | B::HoldAccel => held_pa,
-            B::Dump => held_pa - p.dump_rate_pa_per_s * dt_s,
+            B::HoldDecel | B::HoldAccel | B::HoldHigh => held_pa,
+            B::Dump | B::DumpDirect => {
+                // Every sample while the wheel runs away (ŝ > runaway_slip), else one pulse per
+                // dump_interval_samples (the hydraulics need that long to show its effect).
+                let runaway = slip > p.runaway_slip;
+                let pulse = self.samples_since_pulse == 0 || runaway;
+                self.samples_since_pulse += 1;
+                if self.samples_since_pulse >= p.dump_interval_samples {
+                    self.samples_since_pulse = 0;
+                }
+                if pulse {
+                    let base = if self.lock_pa.is_finite() {
+                        self.lock_pa
+                    } else {
+                        held_pa
+                    };
+                    // The rate floor only for a runaway: on snow (P_lock ≈ 20 bar) 15 bar pulses
+                    // dumped to zero and the wheel spun up to zero slip every cycle.
+                    let floor = if runaway {
+                        p.dump_rate_pa_per_s * dt_s
+                    } else {
+                        0.0
+                    };
+                    held_pa - (p.dump_step_fraction * base).max(floor)
+                } else {
+                    held_pa
+                }
+            }
             B::BuildHigh => held_pa + p.build_rate_pa_per_s * dt_s,
             B::Stepped => {
-                self.samples_since_step += 1;
+                if entered && self.lock_pa.is_finite() {
+                    // First pulse of the re-application: back to a fraction of the lock level.
+                    return held_pa
+                        .max(p.reapply_fraction * self.lock_pa)
+                        .clamp(0.0, ceiling);
+                }
+                self.samples_since_pulse += 1;
                 let interval = if held_pa >= self.lock_pa {
                     p.step_interval_samples
                         .saturating_mul(p.above_lock_slowdown)
                 } else {
                     p.step_interval_samples
                 };
-                if self.samples_since_step >= interval {
-                    self.samples_since_step = 0;
+                if self.samples_since_pulse >= interval {
+                    self.samples_since_pulse = 0;
                     // Never below step_lock_fraction·step_pa, so that a lock level learned near
                     // 0 cannot stall the re-application.
                     let step = (p.step_lock_fraction * self.lock_pa)
@@ -396,54 +667,43 @@ impl Controller for Bosch {
     }
 
     fn reset(&mut self) {
-        self.guard.reset();
-        self.observer.reset();
+        self.front.reset();
         self.phase = BoschPhase::Build;
         self.command_pa = None;
-        self.samples_since_step = 0;
+        self.samples_since_pulse = 0;
+        self.phase_time_s = 0.0;
+        self.seen_plus_a = false;
         self.lock_pa = f64::INFINITY;
         self.lock_age_s = 0.0;
-        self.cap.reset();
+        self.accel = AccelFilter::new();
     }
 
     fn step(&mut self, meas: &Measurement, dt_s: f64, signals: &mut Signals) -> BrakeCommand {
-        let input = self.guard.check(meas, dt_s);
-        let mut fault_flags = input.fault;
-        let obs = self
-            .observer
-            .update(input.omega_rad_s, input.pressure_pa, input.dt_s);
-        if obs.reset {
-            fault_flags |= fault::ESTIMATE_RESET;
-        }
+        let front = self.front.step(meas, dt_s);
+        let (input, obs, cap) = (front.input, front.obs, front.cap_pa);
+        let fault_flags = front.fault;
         let ceiling = input.ceiling_pa;
         let held = self.command_pa.map_or(ceiling, |c| c.min(ceiling));
         let p = &self.params;
-        let cap = self.cap.update(
-            &p.model,
-            obs.mu,
-            obs.slip,
-            obs.belt_speed_mps,
-            p.slip_rate_limit_per_s,
-            p.cap_mu_decay_per_s,
-            p.cap_release_slip,
-            p.cap_engage_slip,
-            input.dt_s,
+        let accel_mps2 = self.accel.push(
+            obs.wheel_accel_rad_s2 * self.params.model.rolling_radius_m,
+            p.accel_filter_len(obs.belt_speed_mps),
         );
-        let accel_mps2 = obs.wheel_accel_rad_s2 * self.params.model.rolling_radius_m;
         let command = if input.omega_rad_s.is_none() || !obs.initialised {
             held
         } else if obs.belt_speed_mps < self.params.cutout_speed_mps {
             self.phase = BoschPhase::Build;
             ceiling
         } else if accel_mps2.is_finite() {
-            self.advance(
+            self.advance(&Sample {
                 accel_mps2,
-                obs.slip,
-                held,
-                input.pressure_pa,
-                ceiling.min(cap),
-                input.dt_s,
-            )
+                slip: obs.slip,
+                held_pa: held,
+                measured_pa: input.pressure_pa,
+                demand_pa: ceiling,
+                ceiling: ceiling.min(cap),
+                dt_s: input.dt_s,
+            })
         } else {
             // First valid sample after a gap: no acceleration yet.
             held
@@ -451,7 +711,7 @@ impl Controller for Bosch {
         if input.omega_rad_s.is_some() && obs.initialised {
             self.command_pa = Some(command);
         }
-        self.observer.note_command(command);
+        self.front.note_command(command);
         *signals = Signals {
             mu_est: obs.mu,
             belt_speed_est_mps: obs.belt_speed_mps,
@@ -499,65 +759,66 @@ mod tests {
 
     #[test]
     fn validate_names_each_new_field() {
+        let d = BoschParams::default;
         let bad: [(&str, BoschParams); 8] = [
             (
                 "accel_filter_samples",
                 BoschParams {
                     accel_filter_samples: 0,
-                    ..BoschParams::default()
+                    ..d()
                 },
             ),
             (
                 "accel_filter_samples",
                 BoschParams {
                     accel_filter_samples: 9,
-                    ..BoschParams::default()
+                    ..d()
                 },
             ),
             (
                 "accel_filter_speed_mps",
                 BoschParams {
                     accel_filter_speed_mps: -1.0,
-                    ..BoschParams::default()
+                    ..d()
                 },
             ),
             (
                 "dump_step_fraction",
                 BoschParams {
                     dump_step_fraction: 0.0,
-                    ..BoschParams::default()
+                    ..d()
                 },
             ),
             (
                 "dump_interval_samples",
                 BoschParams {
                     dump_interval_samples: 0,
-                    ..BoschParams::default()
+                    ..d()
                 },
             ),
             (
                 "runaway_slip",
                 BoschParams {
                     runaway_slip: f64::NAN,
-                    ..BoschParams::default()
+                    ..d()
                 },
             ),
             (
                 "hold_timeout_s",
                 BoschParams {
                     hold_timeout_s: 0.0,
-                    ..BoschParams::default()
+                    ..d()
                 },
             ),
             (
                 "reapply_fraction",
                 BoschParams {
                     reapply_fraction: 1.5,
-                    ..BoschParams::default()
+                    ..d()
                 },
             ),
         ];
-        assert!(BoschParams::default().validate().is_ok());
+        assert!(d().validate().is_ok());
         for (field, p) in bad {
             match p.validate() {
                 Err(ControlError::InvalidParam { field: f, .. }) => assert_eq!(f, field),
