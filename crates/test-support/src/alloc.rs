@@ -8,9 +8,11 @@ thread_local! {
     static COUNTING: Cell<bool> = const { Cell::new(false) };
     static COUNT: Cell<u64> = const { Cell::new(0) };
     static LARGEST: Cell<usize> = const { Cell::new(0) };
+    static TOTAL: Cell<u64> = const { Cell::new(0) };
 }
 
 fn note(size: usize) {
+    let _ = TOTAL.try_with(|c| c.set(c.get() + 1));
     // `try_with`: the allocator may run while thread-locals are being torn down.
     let _ = COUNTING.try_with(|on| {
         if on.get() {
@@ -67,4 +69,10 @@ pub fn allocations_during(f: impl FnOnce()) -> u64 {
 pub fn largest_allocation_during(f: impl FnOnce()) -> usize {
     allocations_during(f);
     LARGEST.with(Cell::get)
+}
+
+/// Every allocation made on this thread since it started (for before/after comparisons).
+#[must_use]
+pub fn allocations_on_this_thread() -> u64 {
+    TOTAL.with(Cell::get)
 }

@@ -7,4 +7,6 @@
 
 mod alloc;
 
-pub use alloc::{CountingAlloc, allocations_during, largest_allocation_during};
+pub use alloc::{
+    CountingAlloc, allocations_during, allocations_on_this_thread, largest_allocation_during,
+};
