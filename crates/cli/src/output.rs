@@ -175,7 +175,7 @@ impl Shared {
                 ),
                 Some(_) => bail!("{}: exists and is not a folder", p.display()),
                 None => {
-                    if !self.manifest.folders.iter().any(|f| *f == rel) {
+                    if !self.manifest.folders.contains(&rel) {
                         self.manifest.folders.push(rel.clone());
                         self.save()?;
                     }
@@ -469,14 +469,10 @@ impl OutputDir {
                 continue;
             }
             let full = root.join(&f);
-            match kind(&full)? {
-                Some(k) if k.is_dir() => {
-                    if fs::remove_dir(&full).is_err() {
-                        // Not empty: something of the user's is in it. Keep it, still ours.
-                        kept.push(f);
-                    }
-                }
-                _ => {}
+            // A folder that cannot be removed is not empty: something of the user's is in it. Keep
+            // it, still ours.
+            if kind(&full)?.is_some_and(|k| k.is_dir()) && fs::remove_dir(&full).is_err() {
+                kept.push(f);
             }
         }
         kept.sort_by_key(|f| f.matches('/').count());

@@ -405,7 +405,7 @@ fn format_sig9(v: f64, out: &mut [u8; CSV_MAX_NUMBER_BYTES]) -> usize {
     }
     // Strip trailing zeros: m has `digits` significant digits, the last of weight 10^(e10 − digits + 1).
     let mut digits = 9i32;
-    while m % 10 == 0 {
+    while m.is_multiple_of(10) {
         m /= 10;
         digits -= 1;
     }

@@ -9,9 +9,9 @@ use absbench_sim::sink::{CsvSink, TraceSink};
 
 #[allow(dead_code)]
 #[path = "../../src/output.rs"]
-mod output;
+mod imp;
 
-use output::{MANIFEST_NAME, OutputDir};
+use imp::{MANIFEST_NAME, OutputDir};
 
 fn manifest(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&fs::read_to_string(dir.join(MANIFEST_NAME)).unwrap()).unwrap()

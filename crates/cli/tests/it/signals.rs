@@ -9,7 +9,7 @@ use signal_hook::low_level::raise;
 
 #[allow(dead_code)]
 #[path = "../../src/signals.rs"]
-mod signals;
+mod imp;
 
 /// Set in the child process that [`child_receives_signals`] runs.
 const CHILD_ENV: &str = "ABSBENCH_SIGNAL_TEST_CHILD";
@@ -22,13 +22,13 @@ fn child_receives_signals() {
         return;
     };
     let sig = if which == "INT" { SIGINT } else { SIGTERM };
-    signals::install().unwrap();
-    signals::install().unwrap(); // idempotent
-    assert!(!signals::stop_flag().load(Ordering::SeqCst));
-    assert_eq!(signals::exit_code(), None);
+    imp::install().unwrap();
+    imp::install().unwrap(); // idempotent
+    assert!(!imp::stop_flag().load(Ordering::SeqCst));
+    assert_eq!(imp::exit_code(), None);
     raise(sig).unwrap();
-    assert!(signals::stop_flag().load(Ordering::SeqCst));
-    let code = signals::exit_code().unwrap();
+    assert!(imp::stop_flag().load(Ordering::SeqCst));
+    let code = imp::exit_code().unwrap();
     println!("CHILD-CODE {code}");
     // The second signal ends the process with the code; reaching the next line is a failure.
     raise(sig).unwrap();
