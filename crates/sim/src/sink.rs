@@ -226,7 +226,11 @@ const CSV_MAX_NUMBER_BYTES: usize = 32;
 #[derive(Debug)]
 pub struct CsvSink<W: Write> {
     out: W,
+    /// Fixed-size buffer; `buf[..pos]` is pending.
     buf: Vec<u8>,
+    pos: usize,
+    /// The longest line that can be formatted.
+    line_bytes: usize,
     width: usize,
     precision: CsvPrecision,
     finished: bool,
@@ -248,19 +252,17 @@ impl<W: Write> CsvSink<W> {
     /// As [`CsvSink::new`].
     pub fn with_precision(w: W, names: &[&str], precision: CsvPrecision) -> io::Result<Self> {
         check_names(names)?;
-        let line_bytes = names.len() * (CSV_MAX_NUMBER_BYTES + 1);
-        let header_bytes: usize = names.iter().map(|n| n.len() + 1).sum();
-        let mut buf = Vec::with_capacity(CSV_BUFFER_BYTES + line_bytes.max(header_bytes));
-        for (i, n) in names.iter().enumerate() {
-            if i > 0 {
-                buf.push(b',');
-            }
-            buf.extend_from_slice(n.as_bytes());
-        }
-        buf.push(b'\n');
+        // The longest line: every number at its longest, plus a separator (one byte of slack
+        // for the slot of the last number).
+        let line_bytes = names.len() * (CSV_MAX_NUMBER_BYTES + 1) + 1;
+        let header = names.join(",") + "\n";
+        let mut buf = vec![0u8; CSV_BUFFER_BYTES.max(line_bytes).max(header.len())];
+        buf[..header.len()].copy_from_slice(header.as_bytes());
         Ok(Self {
             out: w,
+            pos: header.len(),
             buf,
+            line_bytes,
             width: names.len(),
             precision,
             finished: false,
@@ -282,9 +284,9 @@ impl<W: Write> CsvSink<W> {
     }
 
     fn drain(&mut self) -> io::Result<()> {
-        if !self.buf.is_empty() {
-            let r = self.out.write_all(&self.buf);
-            self.buf.clear();
+        if self.pos > 0 {
+            let r = self.out.write_all(&self.buf[..self.pos]);
+            self.pos = 0;
             r?;
         }
         Ok(())
@@ -297,24 +299,10 @@ impl<W: Write> TraceSink for CsvSink<W> {
             return Err(finished_error());
         }
         let rows = check_columns(columns, self.width)?;
-        for i in 0..rows {
-            for (j, col) in columns.iter().enumerate() {
-                if j > 0 {
-                    self.buf.push(b',');
-                }
-                let mut num = [0u8; CSV_MAX_NUMBER_BYTES];
-                let n = match self.precision {
-                    CsvPrecision::Significant9 => format_sig9(col[i], &mut num),
-                    CsvPrecision::RoundTrip => format_round_trip(col[i], &mut num),
-                };
-                self.buf.extend_from_slice(&num[..n]);
-            }
-            self.buf.push(b'\n');
-            if self.buf.len() >= CSV_BUFFER_BYTES {
-                self.drain()?;
-            }
+        match self.precision {
+            CsvPrecision::Significant9 => self.write_formatted(columns, rows, format_sig9),
+            CsvPrecision::RoundTrip => self.write_formatted(columns, rows, format_round_trip),
         }
-        Ok(())
     }
 
     fn flush(&mut self) -> io::Result<()> {
@@ -331,16 +319,69 @@ impl<W: Write> TraceSink for CsvSink<W> {
     }
 }
 
-/// Writes the decimal digits of `m` (> 0) right-aligned ending at `end`; returns the start.
-fn write_digits(mut m: u64, out: &mut [u8], end: usize) -> usize {
-    let mut i = end;
-    loop {
-        i -= 1;
-        out[i] = b'0' + (m % 10) as u8;
-        m /= 10;
-        if m == 0 {
-            return i;
+impl<W: Write> CsvSink<W> {
+    /// The rows of checked `columns`, each number by `format` (inlined: one copy per format).
+    #[inline]
+    fn write_formatted(
+        &mut self,
+        columns: &[&[f64]],
+        rows: usize,
+        format: impl Fn(f64, &mut [u8; CSV_MAX_NUMBER_BYTES]) -> usize,
+    ) -> io::Result<()> {
+        for i in 0..rows {
+            if self.pos + self.line_bytes > self.buf.len() {
+                self.drain()?;
+            }
+            for col in columns {
+                // Each number goes straight into the buffer, followed by its separator.
+                let slot: &mut [u8; CSV_MAX_NUMBER_BYTES] = (&mut self.buf
+                    [self.pos..self.pos + CSV_MAX_NUMBER_BYTES])
+                    .try_into()
+                    .map_err(|_| io::Error::other("CSV buffer too short"))?;
+                let n = format(col[i], slot);
+                self.buf[self.pos + n] = b',';
+                self.pos += n + 1;
+            }
+            // The last separator becomes the line end.
+            self.buf[self.pos - 1] = b'\n';
         }
+        Ok(())
+    }
+}
+
+/// Pairs of decimal digits "00".."99", to write two digits per division.
+const DIGIT_PAIRS: &[u8; 200] = b"\
+0001020304050607080910111213141516171819202122232425262728293031323334353637383940414243444546474849\
+5051525354555657585960616263646566676869707172737475767778798081828384858687888990919293949596979899";
+
+/// Writes exactly `count` decimal digits of `m` (leading zeros included) ending before `end`.
+fn write_digits(mut m: u64, count: usize, out: &mut [u8; CSV_MAX_NUMBER_BYTES], end: usize) {
+    let mut i = end;
+    let stop = end - count;
+    while i >= stop + 2 {
+        let d = (m % 100) as usize * 2;
+        m /= 100;
+        out[i - 2] = DIGIT_PAIRS[d];
+        out[i - 1] = DIGIT_PAIRS[d + 1];
+        i -= 2;
+    }
+    if i > stop {
+        out[i - 1] = b'0' + (m % 10) as u8;
+    }
+}
+
+/// Number of decimal digits of `m` (1 ≤ m < 10^9).
+fn digit_count(m: u64) -> usize {
+    match m {
+        0..=9 => 1,
+        10..=99 => 2,
+        100..=999 => 3,
+        1_000..=9_999 => 4,
+        10_000..=99_999 => 5,
+        100_000..=999_999 => 6,
+        1_000_000..=9_999_999 => 7,
+        10_000_000..=99_999_999 => 8,
+        _ => 9,
     }
 }
 
@@ -348,6 +389,20 @@ fn write_digits(mut m: u64, out: &mut [u8], end: usize) -> usize {
 const POW10: [f64; 23] = [
     1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Powers of ten as integers, 10^0..=10^9.
+const POW10_U64: [u64; 10] = [
+    1,
+    10,
+    100,
+    1_000,
+    10_000,
+    100_000,
+    1_000_000,
+    10_000_000,
+    100_000_000,
+    1_000_000_000,
 ];
 
 /// Formats `v` rounded to 9 significant digits in its shortest form into `out`; returns the length.
@@ -375,81 +430,62 @@ fn format_sig9(v: f64, out: &mut [u8; CSV_MAX_NUMBER_BYTES]) -> usize {
     if !(1e-5..1e15).contains(&a) {
         return format_sig9_exponent(v, out);
     }
-    // Decimal exponent e10 with 10^e10 ≤ a < 10^(e10+1), from the binary exponent (off by at most
-    // one, corrected below).
+    // Decimal exponent e10 with 10^e10 ≤ a < 10^(e10+1), from the binary exponent (at most one
+    // too low, corrected below).
     let e2 = ((a.to_bits() >> 52) & 0x7ff) as i32 - 1023;
     let mut e10 = (e2 * 78_913) >> 18; // floor(e2 · log10 2)
     // m = a · 10^(8 − e10) rounded: one correctly rounded multiply or divide by an exact power of
-    // ten (e10 ∈ [-6, 14], so 8 − e10 ∈ [-6, 14]).
+    // ten (e10 ∈ [-6, 15], so |8 − e10| ≤ 14).
     let scaled = |e10: i32| {
         let k = 8 - e10;
-        if k >= 0 {
+        let x = if k >= 0 {
             a * POW10[k as usize]
         } else {
             a / POW10[(-k) as usize]
-        }
+        };
+        // Round half up (x > 0); `as` saturates, and x < 1e10 here.
+        (x + 0.5) as u64
     };
-    let mut m = scaled(e10).round();
-    if m >= 1e9 {
-        e10 += 1;
-        m = scaled(e10).round();
-    } else if m < 1e8 {
-        e10 -= 1;
-        m = scaled(e10).round();
-    }
-    let mut m = m as u64;
+    let mut m = scaled(e10);
     if m >= 1_000_000_000 {
-        // Rounded up to the next power of ten (e.g. 9.999999999 → 10).
-        m /= 10;
         e10 += 1;
+        m = scaled(e10);
+        if m >= 1_000_000_000 {
+            // Rounded up to the next power of ten (e.g. 9.999999999 → 10).
+            m /= 10;
+            e10 += 1;
+        }
     }
-    // Strip trailing zeros: m has `digits` significant digits, the last of weight 10^(e10 − digits + 1).
-    let mut digits = 9i32;
+    // Strip trailing zeros: `digits` significant digits remain.
     while m.is_multiple_of(10) {
         m /= 10;
-        digits -= 1;
     }
-    let mut n = 0;
-    if neg {
-        out[0] = b'-';
-        n = 1;
-    }
-    let mut tmp = [0u8; 10];
-    let start = write_digits(m, &mut tmp, 10);
-    let ds = &tmp[start..];
+    let digits = digit_count(m);
+    let mut n = usize::from(neg);
+    out[0] = b'-';
     if e10 < 0 {
-        // 0.000ddd
-        out[n] = b'0';
-        out[n + 1] = b'.';
-        n += 2;
-        for _ in 0..(-e10 - 1) {
-            out[n] = b'0';
-            n += 1;
-        }
-        out[n..n + ds.len()].copy_from_slice(ds);
-        n += ds.len();
+        // 0.000ddd: "0." and -e10 − 1 zeros (at most 4), then the digits.
+        out[n..n + 6].copy_from_slice(b"0.0000");
+        n += 2 + (-e10 - 1) as usize;
+        write_digits(m, digits, out, n + digits);
+        n + digits
     } else {
         let int_digits = (e10 + 1) as usize;
-        if ds.len() <= int_digits {
-            // An integer: the digits, then zeros.
-            out[n..n + ds.len()].copy_from_slice(ds);
-            n += ds.len();
-            for _ in ds.len()..int_digits {
-                out[n] = b'0';
-                n += 1;
-            }
+        if digits <= int_digits {
+            // An integer: the digits, then zeros (at most 15 digits in all).
+            out[n..n + 16].copy_from_slice(b"0000000000000000");
+            write_digits(m, digits, out, n + digits);
+            n + int_digits
         } else {
-            out[n..n + int_digits].copy_from_slice(&ds[..int_digits]);
-            n += int_digits;
-            out[n] = b'.';
-            n += 1;
-            let frac = &ds[int_digits..];
-            out[n..n + frac.len()].copy_from_slice(frac);
-            n += frac.len();
+            // ddd.ddd
+            let frac = digits - int_digits;
+            let p = POW10_U64[frac];
+            write_digits(m / p, int_digits, out, n + int_digits);
+            out[n + int_digits] = b'.';
+            write_digits(m % p, frac, out, n + digits + 1);
+            n + digits + 1
         }
     }
-    debug_assert_eq!(ds.len(), digits as usize);
-    n
 }
 
 /// Exponent form of `v` rounded to 9 significant digits (`1.5e-12`, `1e300`), for magnitudes
