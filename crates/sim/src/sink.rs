@@ -11,11 +11,12 @@
 //! `-2.5e-12`. Plain decimals are used for magnitudes from 1e-5 up to 1e15, exponent form outside;
 //! integers have no `.0`; NaN is `NaN`, infinities are `inf` and `-inf` (all read by Rust's `f64`
 //! parser, pandas and numpy). Nine digits are a relative resolution of 1e-9, while the bench's
-//! signals carry far less: the sensors resolve 0.1 % or worse, the models' parameters are known to
-//! 2–4 digits and the integration step (1e-4 s) leaves errors near 1e-6. Nine digits are also
-//! enough to tell apart every recorded time stamp (1 µs in 1000 s) and pressure (0.01 Pa in 100
-//! bar). [`CsvPrecision::RoundTrip`] writes Rust's shortest round-trip form instead (bit-exact, about
-//! 1.6× larger files).
+//! signals carry far fewer: the sensors' noise and quantisation, the models' parameters (known to
+//! 2–4 digits) and the integration step (1e-4 s) all limit them to a handful of digits. Nine digits still
+//! resolve time stamps to 1 µs up to 1000 s and pressures to 0.1 Pa at 100 bar, and make a trace
+//! 0.6 times the size of the round-trip form (2.4 against 4.0 MB for a 9.6-s stop recorded at
+//! 1 kHz). [`CsvPrecision::RoundTrip`] writes Rust's shortest round-trip form instead (bit-exact,
+//! about 1.6× larger files).
 //!
 //! # Parquet ([`ParquetSink`])
 //!
