@@ -363,7 +363,7 @@ impl Runner {
     ///
     /// A [`RunError`] holding the error and the samples recorded before it.
     pub fn run(mut self) -> Result<RunOutput, RunError> {
-        let mut trace = Trace::default();
+        let mut trace = Trace::reserved_for(self.trace_capacity());
         let mut chunk = Trace::with_capacity(CHUNK_ROWS);
         match self.run_streaming(&mut chunk, &mut trace, &mut RunControl::default()) {
             Ok(stop) => Ok(RunOutput { trace, stop }),

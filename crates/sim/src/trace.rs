@@ -163,6 +163,26 @@ impl Trace {
         }
     }
 
+    /// An empty trace with room reserved for up to `rows` samples, capped at
+    /// [`Trace::RESERVE_CAP_ROWS`] (a run that may last an hour but stops in seconds reserves no
+    /// more than that; the columns grow past it as needed). The reservation is fallible: when
+    /// the memory is not there, the trace starts empty and grows as the rows come.
+    #[must_use]
+    pub fn reserved_for(rows: usize) -> Self {
+        let mut t = Self::with_capacity(0);
+        let rows = rows.min(Self::RESERVE_CAP_ROWS);
+        for c in &mut t.columns {
+            if c.try_reserve_exact(rows).is_err() {
+                break;
+            }
+        }
+        t
+    }
+
+    /// The most rows [`Trace::reserved_for`] reserves up front: 131 072, ≈ 31 MB at 30 channels
+    /// (131 s at 1 kHz); past it the columns grow by doubling.
+    pub const RESERVE_CAP_ROWS: usize = 1 << 17;
+
     /// Number of recorded samples.
     #[must_use]
     pub fn len(&self) -> usize {

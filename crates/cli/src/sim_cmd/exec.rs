@@ -9,7 +9,7 @@ use std::path::Path;
 use absbench_core::fault;
 use absbench_sim::metrics::{self, Summary};
 use absbench_sim::runner::CHUNK_ROWS;
-use absbench_sim::sink::{CsvSink, ParquetSink, TraceFormat, trace_channel_names};
+use absbench_sim::sink::{CsvSink, ParquetSink, ThreadedSink, TraceFormat, trace_channel_names};
 use absbench_sim::{
     Channel, RunControl, RunPlan, Runner, Scenario, SimError, Tee, Trace, TraceSink,
 };
@@ -71,7 +71,7 @@ pub(crate) struct RunOptions {
 /// A trace file being streamed, in either format.
 enum FileSink {
     Csv(CsvSink<StreamingFile>),
-    Parquet(ParquetSink<StreamingFile>),
+    Parquet(Box<ParquetSink<StreamingFile>>),
 }
 
 impl TraceSink for FileSink {
@@ -106,7 +106,7 @@ impl FileSink {
         let ctx = |e: std::io::Error| anyhow::anyhow!("writing {}: {e}", path.display());
         Ok(match format {
             TraceFormat::Csv => FileSink::Csv(CsvSink::new(file, &names).map_err(ctx)?),
-            TraceFormat::Parquet => FileSink::Parquet(ParquetSink::new(file, &names).map_err(ctx)?),
+            TraceFormat::Parquet => FileSink::Parquet(Box::new(ParquetSink::new(file, &names).map_err(ctx)?)),
         })
     }
 
@@ -115,7 +115,7 @@ impl FileSink {
         self.finish()?;
         let file = match self {
             Self::Csv(s) => s.into_inner()?,
-            Self::Parquet(s) => s.into_inner()?,
+            Self::Parquet(s) => (*s).into_inner()?,
         };
         file.commit()?;
         Ok(())
@@ -208,7 +208,11 @@ pub(crate) fn simulate(
     if let Some(dir) = dir {
         write_summary(dir, &o)?;
     }
-    let mut file = match dir.map(|d| FileSink::open(d, opts.format)).transpose() {
+    let opened = dir.map(|d| {
+        FileSink::open(d, opts.format)
+            .and_then(|f| ThreadedSink::new(f).map_err(anyhow::Error::from))
+    });
+    let mut file = match opened.transpose() {
         Ok(f) => f,
         Err(e) => {
             o.status = Status::Failed;
@@ -237,7 +241,10 @@ pub(crate) fn simulate(
     };
     if let Some(f) = file.take()
         && !sink_failed
-        && let Err(e) = f.close()
+        && let Err(e) = f
+            .into_inner()
+            .map_err(anyhow::Error::from)
+            .and_then(FileSink::close)
         && ended.0 != Status::Failed
     {
         ended = (
@@ -269,11 +276,12 @@ fn scenario_time(trace: &Trace) -> f64 {
 fn run_into(
     scenario: &Scenario,
     trace: &mut Trace,
-    file: Option<&mut FileSink>,
+    file: Option<&mut ThreadedSink<FileSink>>,
     opts: RunOptions,
 ) -> Result<(), SimError> {
     let plan = RunPlan::new(scenario)?;
     let mut runner = Runner::new(&plan)?;
+    *trace = Trace::reserved_for(plan.max_rows());
     let mut chunk = Trace::with_capacity(CHUNK_ROWS);
     let bar = progress_bar(scenario, opts.progress);
     let mut progress = |t_s: f64| bar.set_position((t_s * 1000.0) as u64);

@@ -32,6 +32,10 @@
 //! signal should therefore stop the run cooperatively and call `finish`, which gives a complete,
 //! valid file of every row so far in both formats.
 
+mod threaded;
+
+pub use threaded::ThreadedSink;
+
 use std::io::{self, Write};
 use std::ops::Range;
 use std::sync::Arc;
