@@ -1,7 +1,7 @@
 //! The recorded outputs of a run (the paper's Table II): a columnar, preallocated trace.
 //!
 //! One `Vec<f64>` per [`Channel`], all the same length. The runner records into a chunk of fixed
-//! room and hands full chunks to a [`TraceSink`]; a `Trace` is itself a sink that keeps every row
+//! room and hands full chunks to a [`TraceSink`](crate::TraceSink); a `Trace` is itself a sink that keeps every row
 //! in memory (growing by whole chunks, with `try_reserve`, so that running out of memory is an
 //! error of the run and not an abort).
 

@@ -106,7 +106,9 @@ impl FileSink {
         let ctx = |e: std::io::Error| anyhow::anyhow!("writing {}: {e}", path.display());
         Ok(match format {
             TraceFormat::Csv => FileSink::Csv(CsvSink::new(file, &names).map_err(ctx)?),
-            TraceFormat::Parquet => FileSink::Parquet(Box::new(ParquetSink::new(file, &names).map_err(ctx)?)),
+            TraceFormat::Parquet => {
+                FileSink::Parquet(Box::new(ParquetSink::new(file, &names).map_err(ctx)?))
+            }
         })
     }
 
