@@ -193,6 +193,16 @@ pub(crate) fn simulate(
     dir: Option<&OutputDir>,
     opts: RunOptions,
 ) -> anyhow::Result<Outcome> {
+    simulate_with(scenario, dir, opts, None)
+}
+
+/// [`simulate`] with a given controller in place of the scenario's (`None`: the scenario's).
+fn simulate_with(
+    scenario: &Scenario,
+    dir: Option<&OutputDir>,
+    opts: RunOptions,
+    controller: Option<Box<dyn absbench_core::Controller>>,
+) -> anyhow::Result<Outcome> {
     let mut o = Outcome {
         scenario: scenario.clone(),
         trace: Trace::default(),
@@ -225,7 +235,7 @@ pub(crate) fn simulate(
             return Ok(o);
         }
     };
-    let result = run_into(scenario, &mut o.trace, file.as_mut(), opts);
+    let result = run_into(scenario, &mut o.trace, file.as_mut(), opts, controller);
     // A trace that could not be written (a full disk) stays under its `.partial` name: its last
     // row may be torn. Otherwise the file is finished (a Parquet footer even after an
     // interruption) and renamed into place.
@@ -280,9 +290,13 @@ fn run_into(
     trace: &mut Trace,
     file: Option<&mut ThreadedSink<FileSink>>,
     opts: RunOptions,
+    controller: Option<Box<dyn absbench_core::Controller>>,
 ) -> Result<(), SimError> {
     let plan = RunPlan::new(scenario)?;
-    let mut runner = Runner::new(&plan)?;
+    let mut runner = match controller {
+        Some(c) => Runner::with_controller(&plan, c)?,
+        None => Runner::new(&plan)?,
+    };
     *trace = Trace::reserved_for(plan.max_rows());
     let mut chunk = Trace::with_capacity(CHUNK_ROWS);
     let bar = progress_bar(scenario, opts.progress);
@@ -314,4 +328,58 @@ fn progress_bar(scenario: &Scenario, show: bool) -> indicatif::ProgressBar {
     }
     bar.set_message(scenario.name.clone());
     bar
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use absbench_core::{BrakeCommand, Controller, Measurement, Signals};
+
+    /// A controller that commands NaN from t = 0.5 s (no shipped controller does: they fall back
+    /// to a finite command and flag a fault).
+    struct NanAfterHalfSecond;
+
+    impl Controller for NanAfterHalfSecond {
+        fn name(&self) -> &'static str {
+            "nan-after-half-second"
+        }
+        fn reset(&mut self) {}
+        fn step(&mut self, m: &Measurement, _dt_s: f64, _s: &mut Signals) -> BrakeCommand {
+            BrakeCommand {
+                pressure_pa: if m.t_s < 0.5 { 2.0e6 } else { f64::NAN },
+            }
+        }
+    }
+
+    #[test]
+    fn a_non_finite_run_ends_failed_with_its_trace_and_summary_on_disk() {
+        let tmp = tempfile::tempdir().unwrap();
+        let text = "schema_version = 2\nname = \"nan\"\ninitial_speed_mps = 20.0\nduration_s = 3.0\n\
+                    [[surface]]\nfrom_s = 0.0\nroad = \"dry-asphalt\"\n";
+        let scenario = Scenario::parse(text, &tmp.path().join("nan.toml")).unwrap();
+        let dir = OutputDir::prepare(&tmp.path().join("out"), "run", false).unwrap();
+        let opts = RunOptions {
+            format: TraceFormat::Csv,
+            progress: false,
+        };
+        let o = simulate_with(&scenario, Some(&dir), opts, Some(Box::new(NanAfterHalfSecond)))
+            .unwrap();
+        assert_eq!(o.status, Status::Failed);
+        let reason = o.error.clone().unwrap();
+        assert!(reason.contains("non-finite") && reason.contains("pressure_cmd_pa"), "{reason}");
+        let at_s = o.at_s.unwrap();
+        assert!((at_s - 0.5).abs() < 0.011, "{at_s}");
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(tmp.path().join("out/summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(json["status"], "failed");
+        assert_eq!(json["at_s"].as_f64(), Some(at_s));
+        // The rows up to the failure are on disk, under the final name (the file itself is fine).
+        let csv = std::fs::read_to_string(tmp.path().join("out/trace.csv")).unwrap();
+        assert!(csv.lines().count() > 400, "{}", csv.lines().count());
+        // The command reports it as a failed run: exit code 2 through `finish`.
+        let err = super::super::finish(&[&o], false, "out").unwrap_err().to_string();
+        assert!(err.contains("run failed"), "{err}");
+    }
 }
