@@ -4,7 +4,7 @@ use absbench_core::nominal;
 
 use crate::error::{ControlError, check_positive};
 
-/// What a controller knows about the bench it runs on (paper Table V, reconstructed in MODEL.md §1).
+/// What a controller knows about the bench it runs on (paper Table V, reconstructed in docs/model.md §1).
 ///
 /// These are the controller's *model* of the bench, not the bench itself: a scenario may give the
 /// controller a wrong model on purpose to test robustness. All fields SI.
@@ -96,7 +96,7 @@ mod tests {
         let m = BenchModel::default();
         m.validate().unwrap();
         assert!((m.belt_inertia_kg_m2 - 20.394).abs() < 1e-3);
-        // Lock pressure on dry asphalt (µ* = 1.17) ≈ 70 bar (MODEL.md §1).
+        // Lock pressure on dry asphalt (µ* = 1.17) ≈ 70 bar (docs/model.md §1).
         assert!((m.balance_pressure_pa(1.17) / BAR_TO_PA - 69.9).abs() < 0.1);
     }
 

@@ -51,7 +51,7 @@ impl RoadInput {
     }
 }
 
-/// Parameters of [`PaperFuzzy`]. `Default` is the paper's controller with MODEL.md's numbers.
+/// Parameters of [`PaperFuzzy`]. `Default` is the paper's controller with the numbers of `docs/model.md`.
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -239,7 +239,7 @@ pub(crate) fn load_systems(
     Ok((road, pressure))
 }
 
-/// The paper's fuzzy ABS controller (Fig. 5), per sample in this order (MODEL.md §3):
+/// The paper's fuzzy ABS controller (Fig. 5), per sample in this order (docs/model.md §3):
 ///
 /// 1. RLS friction estimate µ̂ (eq. 4–5), frozen while the wheel is (nearly) locked;
 /// 2. belt-speed estimate v̂ (eq. 6), initialised at ω·re of the first sample;

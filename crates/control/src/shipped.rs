@@ -1,4 +1,4 @@
-//! The shipped `.fis` files (MODEL.md §3, Tables III and IV, reconstructed: defaults, not truths).
+//! The shipped `.fis` files (docs/model.md §3, Tables III and IV, reconstructed: defaults, not truths).
 //!
 //! They are embedded in the binary with `include_str!`; the same files live in
 //! `crates/control/fis/` for users to copy and edit.
@@ -10,8 +10,8 @@ pub const ROAD_TYPE_FIS: &str = include_str!("../fis/road_type.fis");
 /// Road-type block, slope variant (paper Fig. 8(b)): inputs `adhesion` (µ̂) and `slope` (dµ/ds,
 /// [−10 40], terms negative / zero / positive); output `road`.
 ///
-/// The slope ranges are a design choice (MODEL.md gives none): on the Burckhardt curves of MODEL.md
-/// §2 dµ/ds is 18–31 at s = 0 (zone A), passes 0 at the peak s* (zone B) and settles at −0.1 to
+/// The slope ranges are a design choice (the reconstruction gives none): on the Burckhardt curves of
+/// `docs/model.md` §2 dµ/ds is 18–31 at s = 0 (zone A), passes 0 at the peak s* (zone B) and settles at −0.1 to
 /// −0.7 beyond it (zone C). `zero` is trimf [−2 0 2] so that zone B is a band around the peak,
 /// `positive` reaches 1 at 3 and `negative` at −2.
 pub const ROAD_TYPE_SLOPE_FIS: &str = include_str!("../fis/road_type_slope.fis");

@@ -9,7 +9,7 @@
 //! - **Longitudinal force** `Fx = µ(s)·Fz ≥ 0` while braking: it spins the wheel up and slows the belt.
 //! - **Pressures** are absolute caliper pressures above atmospheric, in Pa, in [0, p_max].
 
-/// The speed below which the slip denominator is held, m/s (MODEL.md §1: v_min ≈ 0.1 m/s).
+/// The speed below which the slip denominator is held, m/s (docs/model.md §1: v_min ≈ 0.1 m/s).
 pub const SLIP_SPEED_FLOOR_MPS: f64 = 0.1;
 
 /// Braking slip by eq. 1 with the low-speed guard: `(v − ω·re) / max(v, v_min)`.

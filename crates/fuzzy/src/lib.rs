@@ -13,7 +13,7 @@
 //!   `max`/`sum`/`probor`, defuzzification `centroid`/`bisector`/`mom`/`som`/`lom` (Mamdani) and
 //!   `wtaver`/`wtsum` (Sugeno).
 //!
-//! MATLAB's conventions (see `shared/design/MODEL.md` §5), which this crate follows exactly:
+//! MATLAB's conventions (listed below), which this crate follows exactly:
 //! a Mamdani output is sampled at 101 points (`linspace(min, max, 101)`, configurable with
 //! [`Fis::with_points`]); the centroid is the plain discrete `Σ x·µ / Σ µ`; an output whose
 //! aggregated set is empty (no rule fired) is the midpoint of its range; there is no firing

@@ -501,7 +501,7 @@ mod tests {
 
     #[test]
     fn paper_slip_terms_match_the_text() {
-        // MODEL.md §3: slip 0.4 -> zero 0, mid 0.67, high 0.5.
+        // docs/model.md §3: slip 0.4 -> zero 0, mid 0.67, high 0.5.
         let zero = mf("trapmf", &[0.0, 0.0, 0.02, 0.08]);
         let mid = mf("trimf", &[0.02, 0.20, 0.80]);
         let high = mf("trapmf", &[0.20, 0.60, 1.0, 1.0]);

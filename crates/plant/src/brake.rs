@@ -6,9 +6,9 @@ use crate::limits::bounds;
 use absbench_core::nominal;
 
 /// Parameters of the proportional valve and hydraulics between the pressure command and the caliper.
-/// `Default` is the bench's nominal valve ([`absbench_core::nominal`]: 10 ms dead time, 20 ms lag). The rate limits are a design choice (MODEL.md
-/// gives none): 3000 bar/s up and 6000 bar/s down, so that with τ = 20 ms they bind only on steps
-/// larger than 60 bar (up) or 120 bar (down) and the MODEL.md lag dominates.
+/// `Default` is the bench's nominal valve ([`absbench_core::nominal`]: 10 ms dead time, 20 ms
+/// lag). The rate limits are a design choice (the reconstruction gives none): 3000 bar/s up and 6000 bar/s down, so that with τ = 20 ms they bind only on steps
+/// larger than 60 bar (up) or 120 bar (down) and the reconstruction's lag dominates.
 ///
 /// # Model
 ///

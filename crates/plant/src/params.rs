@@ -1,4 +1,4 @@
-//! Bench parameters (MODEL.md §1, the reconstructed Table V).
+//! Bench parameters (docs/model.md §1, the reconstructed Table V).
 
 use crate::error::{PlantError, in_range, positive};
 use crate::limits::{BenchLimits, bounds};

@@ -362,11 +362,19 @@ mod tests {
             format: TraceFormat::Csv,
             progress: false,
         };
-        let o = simulate_with(&scenario, Some(&dir), opts, Some(Box::new(NanAfterHalfSecond)))
-            .unwrap();
+        let o = simulate_with(
+            &scenario,
+            Some(&dir),
+            opts,
+            Some(Box::new(NanAfterHalfSecond)),
+        )
+        .unwrap();
         assert_eq!(o.status, Status::Failed);
         let reason = o.error.clone().unwrap();
-        assert!(reason.contains("non-finite") && reason.contains("pressure_cmd_pa"), "{reason}");
+        assert!(
+            reason.contains("non-finite") && reason.contains("pressure_cmd_pa"),
+            "{reason}"
+        );
         let at_s = o.at_s.unwrap();
         assert!((at_s - 0.5).abs() < 0.011, "{at_s}");
         let json: serde_json::Value = serde_json::from_str(
@@ -379,7 +387,9 @@ mod tests {
         let csv = std::fs::read_to_string(tmp.path().join("out/trace.csv")).unwrap();
         assert!(csv.lines().count() > 400, "{}", csv.lines().count());
         // The command reports it as a failed run: exit code 2 through `finish`.
-        let err = super::super::finish(&[&o], false, "out").unwrap_err().to_string();
+        let err = super::super::finish(&[&o], false, "out")
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("run failed"), "{err}");
     }
 }

@@ -1,4 +1,4 @@
-//! Regression tests for the baselines' robustness guards (issues #4/#5): with their default
+//! Regression tests for the baselines' robustness guards: with their default
 //! parameters `bang-bang`, `pi` and `bosch` must not lock the wheel on low µ or on a jump to
 //! low µ, on the test-only bench of `util.rs` (exact wheel-speed sensor: the test bench's notched
 //! disc times notches on its 0.1 ms integration grid, which at 100 notches quantises the reading

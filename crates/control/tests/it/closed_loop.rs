@@ -251,7 +251,7 @@ fn regress_notched_sensor_estimator_guards() {
         util::lock_time_s(&bare, 3.0),
     );
     eprintln!("v̂ rms guarded {g_v} bare {b_v}; lock guarded {g_l} bare {b_l}");
-    // The project band for v̂ (issue 5): RMS error below 0.5 m/s.
+    // The project band for v̂: RMS error below 0.5 m/s.
     assert!(g_v < 0.5, "v̂ rms {g_v}");
     assert!(g_l < 0.2, "lock {g_l}");
     assert!(

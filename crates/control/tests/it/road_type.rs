@@ -39,7 +39,7 @@ fn road_block_follows_fig_8a() {
     let dry = c.road_type(1.2, 0.3);
     approx::assert_abs_diff_eq!(ice, 0.35, epsilon = 2e-3);
     approx::assert_abs_diff_eq!(snow, 0.45, epsilon = 2e-3);
-    // The wet output term sits at 0.62 (MODEL.md has 0.55; moved up so the wet slip reaches the
+    // The wet output term sits at 0.62 (the reconstruction had 0.55; moved up so the wet slip reaches the
     // paper's 0.14–0.18, see crates/control/README.md).
     approx::assert_abs_diff_eq!(wet, 0.62, epsilon = 2e-3);
     approx::assert_abs_diff_eq!(dry, 0.70, epsilon = 2e-3);

@@ -1,6 +1,6 @@
 //! A tiny, self-contained wheel + belt model for closed-loop checks (test-only code).
 //!
-//! MODEL.md §1–2: Burckhardt friction, wheel `Iw·ω̇ = µ·Fz·re − KB·PB`, belt `v̇ = −µ·g` (IB =
+//! docs/model.md §1–2: Burckhardt friction, wheel `Iw·ω̇ = µ·Fz·re − KB·PB`, belt `v̇ = −µ·g` (IB =
 //! (Fz/g)·RT²), hydraulics = one control sample (10 ms) of dead time then a first-order lag
 //! τ = 20 ms, explicit Euler at 1e-4 s, controller every 100 steps. The sensors are exact.
 

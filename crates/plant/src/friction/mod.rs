@@ -1,5 +1,5 @@
 //! Tyre–belt friction curves µ(s) (paper Fig. 1): Burckhardt, Pacejka's Magic Formula and tabulated
-//! curves, plus the road presets of MODEL.md §2.
+//! curves, plus the road presets of docs/model.md §2.
 //!
 //! Every curve is defined for braking slip `s ∈ [0, 1]` (see [`absbench_core::conventions`]). Outside
 //! that range the curve is extended oddly, `µ(−s) = −µ(s)` (a wheel faster than the belt is driven
@@ -49,7 +49,7 @@ mod coeff {
 ///
 /// # Model
 ///
-/// - Burckhardt: `µ(s) = c1·(1 − e^(−c2·s)) − c3·s`; peak at `s* = ln(c1·c2/c3)/c2` (MODEL.md §2).
+/// - Burckhardt: `µ(s) = c1·(1 − e^(−c2·s)) − c3·s`; peak at `s* = ln(c1·c2/c3)/c2` (docs/model.md §2).
 /// - Pacejka Magic Formula: `µ(s) = D·sin(C·atan(B·s − E·(B·s − atan(B·s))))`.
 /// - Table: monotone piecewise-cubic (PCHIP, Fritsch–Carlson) interpolation of measured points, like the
 ///   curve the paper measured on the bench and "introduced in the model" (Section IV, Fig. 13).
@@ -238,7 +238,7 @@ pub(crate) fn find_peak(f: impl Fn(f64) -> f64) -> (f64, f64) {
     }
 }
 
-/// Road-surface presets (MODEL.md §2, standard literature values).
+/// Road-surface presets (docs/model.md §2, standard literature values).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Road {
     /// Dry asphalt.
@@ -258,7 +258,7 @@ pub enum Road {
 }
 
 impl Road {
-    /// Every preset, in order of the MODEL.md table.
+    /// Every preset, in the order of `docs/model.md` §2.
     pub const ALL: [Road; 7] = [
         Road::DryAsphalt,
         Road::WetAsphalt,
@@ -296,7 +296,7 @@ impl Road {
         }
     }
 
-    /// The Burckhardt curve of this road (MODEL.md §2 table).
+    /// The Burckhardt curve of this road (docs/model.md §2 table).
     #[must_use]
     pub fn burckhardt(&self) -> FrictionCurve {
         let (c1, c2, c3) = match self {
@@ -311,7 +311,7 @@ impl Road {
         FrictionCurve::Burckhardt { c1, c2, c3 }
     }
 
-    /// The Pacejka Magic-Formula curve of this road, where MODEL.md §2 gives one: dry (dry asphalt),
+    /// The Pacejka Magic-Formula curve of this road, where `docs/model.md` §2 gives one: dry (dry asphalt),
     /// wet (wet asphalt), snow and ice. `None` for concrete and cobblestone.
     #[must_use]
     pub fn pacejka(&self) -> Option<FrictionCurve> {
@@ -339,7 +339,7 @@ mod tests {
 
     #[test]
     fn burckhardt_presets_match_model_md_peaks() {
-        // (road, s*, µ*) from MODEL.md §2, rounded there to 2 decimals.
+        // (road, s*, µ*) from docs/model.md §2, rounded there to 2 decimals.
         let expected = [
             (Road::DryAsphalt, 0.17, 1.17),
             (Road::WetAsphalt, 0.13, 0.80),

@@ -59,7 +59,7 @@ fn every_controller_on_every_road_runs_cleanly_and_abs_beats_a_locked_wheel() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-/// Regression (issue #5, "no locked wheel above the cut-out speed"): on the real bench (hydraulic
+/// Regression ("no locked wheel above the cut-out speed"): on the real bench (hydraulic
 /// valve, 100-notch sensor, noise) the driver's first 100 bar locked the wheel on ice and snow for
 /// 0.1–0.4 s from 5–15 m/s before ABS saw the slip. The slip-rate cap now also bounds the first
 /// application (`cap_engage_slip` = 0); with it engaged only at ŝ > 0.08 the same runs lock again,
