@@ -27,8 +27,8 @@ use crate::scenario::Scenario;
 use crate::sink::TraceSink;
 use crate::trace::{Trace, TrueRow};
 
-/// Rows per chunk handed to the sink (≈ 1 MB of trace at 30 channels).
-pub const CHUNK_ROWS: usize = 4096;
+/// Rows per chunk handed to the sink (≈ 240 kB of trace at 30 channels: 1 s at 1 kHz).
+pub const CHUNK_ROWS: usize = 1024;
 
 /// How often, in simulated seconds, [`RunControl::progress`] is called.
 pub const PROGRESS_INTERVAL_S: f64 = 0.5;
