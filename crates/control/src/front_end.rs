@@ -29,13 +29,14 @@ impl CapSettings {
     ) -> Result<(), crate::error::ControlError> {
         use crate::error::check_range;
         let unit = "must be in [0, 1]";
+        let rate = "must be in [0, 1e4] /s";
         check_range(
             controller,
             "slip_rate_limit_per_s",
             self.limit_per_s,
             0.0,
             1e4,
-            "must be in [0, 1e4] /s",
+            rate,
         )?;
         check_range(
             controller,
@@ -43,7 +44,7 @@ impl CapSettings {
             self.mu_decay_per_s,
             0.0,
             1e4,
-            "must be in [0, 1e4] /s",
+            rate,
         )?;
         check_range(
             controller,
@@ -63,6 +64,32 @@ impl CapSettings {
         )
     }
 }
+
+/// `cap_settings()` for parameter structs that hold the cap's four settings as flat fields (their
+/// scenario keys are flat too: `slip_rate_limit_per_s`, `cap_mu_decay_per_s`, `cap_release_slip`,
+/// `cap_engage_slip`).
+macro_rules! impl_cap_settings {
+    ($($params:ty),* $(,)?) => {
+        $(impl $params {
+            /// The slip-rate cap's settings.
+            pub(crate) fn cap_settings(&self) -> CapSettings {
+                CapSettings {
+                    limit_per_s: self.slip_rate_limit_per_s,
+                    mu_decay_per_s: self.cap_mu_decay_per_s,
+                    release_slip: self.cap_release_slip,
+                    engage_slip: self.cap_engage_slip,
+                }
+            }
+        })*
+    };
+}
+
+impl_cap_settings!(
+    crate::PaperFuzzyParams,
+    crate::baseline::BangBangParams,
+    crate::baseline::PiParams,
+    crate::baseline::BoschParams,
+);
 
 /// The slip-rate cap (a guard, not a control law; see `PaperFuzzyParams::slip_rate_limit_per_s`):
 /// the command is capped at `P̂ + ṡ_max·Iw·v̂/(re·KB)` with `P̂ = µ̂_hold·Fz·re/KB`, the pressure the

@@ -10,7 +10,7 @@ use crate::LoadedFis;
 use crate::error::{ControlError, check_non_negative, check_positive, check_range};
 use crate::estimate::{Observer, ObserverParams};
 use crate::fis_role::Role;
-use crate::front_end::{CapSettings, FrontEnd};
+use crate::front_end::FrontEnd;
 use crate::fuzzy_block::FuzzyBlock;
 use crate::model::BenchModel;
 use crate::shipped;
@@ -138,16 +138,6 @@ impl Default for PaperFuzzyParams {
 }
 
 impl PaperFuzzyParams {
-    /// The slip-rate cap's settings.
-    pub(crate) fn cap_settings(&self) -> CapSettings {
-        CapSettings {
-            limit_per_s: self.slip_rate_limit_per_s,
-            mu_decay_per_s: self.cap_mu_decay_per_s,
-            release_slip: self.cap_release_slip,
-            engage_slip: self.cap_engage_slip,
-        }
-    }
-
     /// The estimator settings contained in these parameters.
     #[must_use]
     pub fn observer_params(&self) -> ObserverParams {

@@ -24,6 +24,16 @@ fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
     p
 }
 
+/// `absbench run --no-plots SCENARIO --out OUT` plus `extra` options.
+fn run_to(scen: &Path, out: &Path, extra: &[&str]) -> (std::process::Output, String, String) {
+    run(absbench()
+        .args(["run", "--no-plots"])
+        .args(extra)
+        .arg(scen)
+        .arg("--out")
+        .arg(out))
+}
+
 fn summary(dir: &Path) -> serde_json::Value {
     let text = fs::read_to_string(dir.join("summary.json")).unwrap();
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("summary.json: {e}\n{text}"))
@@ -127,11 +137,7 @@ fn parquet_traces_are_written_whole_with_their_footer() {
     let dir = tempfile::tempdir().unwrap();
     let scen = write(dir.path(), "s.toml", SCENARIO);
     let out = dir.path().join("out");
-    let (o, _, stderr) = run(absbench()
-        .args(["run", "--no-plots", "--format", "parquet"])
-        .arg(&scen)
-        .arg("--out")
-        .arg(&out));
+    let (o, _, stderr) = run_to(&scen, &out, &["--format", "parquet"]);
     assert!(o.status.success(), "{stderr}");
     let bytes = fs::read(out.join("trace.parquet")).unwrap();
     assert_eq!(&bytes[..4], b"PAR1");
@@ -178,11 +184,7 @@ fn warnings_exit_1_under_strict_only() {
     );
     let scen = write(dir.path(), "s.toml", &text);
     let out = dir.path().join("out");
-    let (o, _, stderr) = run(absbench()
-        .args(["run", "--no-plots"])
-        .arg(&scen)
-        .arg("--out")
-        .arg(&out));
+    let (o, _, stderr) = run_to(&scen, &out, &[]);
     assert_eq!(o.status.code(), Some(0), "{stderr}");
     assert!(
         stderr.contains("warning:") && stderr.contains("no standstill"),
@@ -191,11 +193,7 @@ fn warnings_exit_1_under_strict_only() {
     assert!(stderr.contains("s.toml:5:"), "{stderr}");
     let json = summary(&out);
     assert_eq!(json["warnings"].as_array().unwrap().len(), 2, "{json}");
-    let (o, _, stderr) = run(absbench()
-        .args(["run", "--no-plots", "--strict"])
-        .arg(&scen)
-        .arg("--out")
-        .arg(&out));
+    let (o, _, stderr) = run_to(&scen, &out, &["--strict"]);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     // A clean run passes --strict.
     let scen = write(dir.path(), "clean.toml", SCENARIO);
@@ -214,39 +212,23 @@ fn a_foreign_folder_is_refused_unless_forced_and_absbench_folders_are_reused() {
     let out = dir.path().join("mine");
     fs::create_dir(&out).unwrap();
     fs::write(out.join("notes.txt"), "keep me").unwrap();
-    let (o, _, stderr) = run(absbench()
-        .args(["run", "--no-plots"])
-        .arg(&scen)
-        .arg("--out")
-        .arg(&out));
+    let (o, _, stderr) = run_to(&scen, &out, &[]);
     assert_eq!(o.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("--force"), "{stderr}");
     assert!(!out.join("trace.csv").exists());
-    let (o, _, stderr) = run(absbench()
-        .args(["run", "--no-plots", "--force"])
-        .arg(&scen)
-        .arg("--out")
-        .arg(&out));
+    let (o, _, stderr) = run_to(&scen, &out, &["--force"]);
     assert!(o.status.success(), "{stderr}");
     assert_eq!(
         fs::read_to_string(out.join("notes.txt")).unwrap(),
         "keep me"
     );
     // Its own folder again: no --force needed.
-    let (o, _, stderr) = run(absbench()
-        .args(["run", "--no-plots"])
-        .arg(&scen)
-        .arg("--out")
-        .arg(&out));
+    let (o, _, stderr) = run_to(&scen, &out, &[]);
     assert!(o.status.success(), "{stderr}");
     // A file where the folder should be.
     let file = dir.path().join("afile");
     fs::write(&file, "x").unwrap();
-    let (o, _, stderr) = run(absbench()
-        .args(["run", "--no-plots"])
-        .arg(&scen)
-        .arg("--out")
-        .arg(&file));
+    let (o, _, stderr) = run_to(&scen, &file, &[]);
     assert_eq!(o.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("not a folder"), "{stderr}");
     assert!(!stderr.contains("creating output folder"), "{stderr}");
@@ -257,22 +239,14 @@ fn a_link_at_an_output_path_is_never_followed() {
     let dir = tempfile::tempdir().unwrap();
     let scen = write(dir.path(), "s.toml", SCENARIO);
     let out = dir.path().join("out");
-    let (o, _, stderr) = run(absbench()
-        .args(["run", "--no-plots"])
-        .arg(&scen)
-        .arg("--out")
-        .arg(&out));
+    let (o, _, stderr) = run_to(&scen, &out, &[]);
     assert!(o.status.success(), "{stderr}");
     let victim = dir.path().join("victim.txt");
     fs::write(&victim, "precious").unwrap();
     fs::remove_file(out.join("summary.json")).unwrap();
     std::os::unix::fs::symlink(&victim, out.join("summary.json")).unwrap();
     std::os::unix::fs::symlink(&victim, out.join("trace.csv.partial")).unwrap();
-    let (o, _, stderr) = run(absbench()
-        .args(["run", "--no-plots"])
-        .arg(&scen)
-        .arg("--out")
-        .arg(&out));
+    let (o, _, stderr) = run_to(&scen, &out, &[]);
     // The links are removed (they sit where absbench's own files were), never written through.
     assert!(o.status.success(), "{stderr}");
     assert_eq!(fs::read_to_string(&victim).unwrap(), "precious");
@@ -283,11 +257,7 @@ fn a_link_at_an_output_path_is_never_followed() {
     // A link to a folder in place of the output folder itself is refused.
     let linked = dir.path().join("linked");
     std::os::unix::fs::symlink(dir.path(), &linked).unwrap();
-    let (o, _, stderr) = run(absbench()
-        .args(["run", "--no-plots"])
-        .arg(&scen)
-        .arg("--out")
-        .arg(&linked));
+    let (o, _, stderr) = run_to(&scen, &linked, &[]);
     assert_eq!(o.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("symbolic link"), "{stderr}");
 }

@@ -5,7 +5,7 @@ use absbench_core::{BrakeCommand, Controller, Measurement, Signals, units::BAR_T
 use super::modulating;
 use crate::error::{ControlError, check_non_negative, check_positive, check_range};
 use crate::estimate::ObserverParams;
-use crate::front_end::{CapSettings, FrontEnd};
+use crate::front_end::FrontEnd;
 use crate::model::BenchModel;
 
 /// Parameters of [`BangBang`].
@@ -71,16 +71,6 @@ impl Default for BangBangParams {
 }
 
 impl BangBangParams {
-    /// The slip-rate cap's settings.
-    pub(crate) fn cap_settings(&self) -> CapSettings {
-        CapSettings {
-            limit_per_s: self.slip_rate_limit_per_s,
-            mu_decay_per_s: self.cap_mu_decay_per_s,
-            release_slip: self.cap_release_slip,
-            engage_slip: self.cap_engage_slip,
-        }
-    }
-
     /// Checks every field.
     ///
     /// # Errors
