@@ -288,3 +288,37 @@ fn compare_never_mixes_two_runs() {
     let table = fs::read_to_string(out.join("comparison.csv")).unwrap();
     assert!(!table.contains("bosch"), "{table}");
 }
+
+#[test]
+fn controller_faults_are_warnings_with_their_kinds_and_fail_strict() {
+    // A user pressure block with one rule (large negative error → zero): for any other error no
+    // rule fires, and the controller says so.
+    let dir = tempfile::tempdir().unwrap();
+    let shipped =
+        fs::read_to_string(crate::util::repo_root().join("crates/control/fis/pressure.fis"))
+            .unwrap();
+    let rules_at = shipped.find("[Rules]").unwrap();
+    let one_rule =
+        shipped[..rules_at].replace("NumRules=9", "NumRules=1") + "[Rules]\n1 0, 1 (1) : 1\n";
+    write(dir.path(), "one-rule.fis", &one_rule);
+    let text = SCENARIO.replace(
+        "kind = \"paper-fuzzy\"",
+        "kind = \"paper-fuzzy\"\npressure_fis = \"one-rule.fis\"",
+    );
+    let scen = write(dir.path(), "s.toml", &text);
+    let out = dir.path().join("out");
+    let (o, _, stderr) = run_to(&scen, &out, &["--strict"]);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("controller faults"), "{stderr}");
+    assert!(stderr.contains("fuzzy-no-rule-fired"), "{stderr}");
+    let json = summary(&out);
+    assert!(json["fault_time_s"].as_f64().unwrap() > 0.0, "{json}");
+    assert!(
+        json["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("fuzzy-no-rule-fired")),
+        "{json}"
+    );
+}
