@@ -24,7 +24,7 @@ use absbench_plant::{Bench, BenchState, PlantError, Schedule, StepOutcome};
 
 use crate::plan::RunPlan;
 use crate::scenario::Scenario;
-use crate::sink::TraceSink;
+use crate::sink::{NullSink, TraceSink};
 use crate::trace::{Trace, TrueRow};
 
 /// Rows per chunk handed to the sink (≈ 240 kB of trace at 30 channels: 1 s at 1 kHz).
@@ -140,6 +140,12 @@ pub struct Runner {
     ticks_per_record: u64,
     total_ticks: u64,
     rolling_radius_m: f64,
+    /// Rows per chunk of the current run.
+    chunk_rows: usize,
+    /// Recording mode ([`Runner::run_recording`]): the trace keeps every row and the sink gets
+    /// the rows from `handed` on; otherwise the chunk is cleared after each hand-over.
+    keep_rows: bool,
+    handed: usize,
 }
 
 impl std::fmt::Debug for Runner {
@@ -203,6 +209,9 @@ impl Runner {
             ticks_per_record: plan.ticks_per_record,
             total_ticks: plan.total_ticks,
             rolling_radius_m: plan.rolling_radius_m,
+            chunk_rows: CHUNK_ROWS,
+            keep_rows: false,
+            handed: 0,
         })
     }
 
@@ -226,8 +235,7 @@ impl Runner {
     /// [`SimError::NonFinite`] if the command, the belt speed or the wheel speed goes non-finite
     /// (checked once per control period); `trace` keeps what was recorded before.
     pub fn run_into(&mut self, trace: &mut Trace) -> Result<StopReason, SimError> {
-        let mut chunk = Trace::with_capacity(CHUNK_ROWS);
-        self.run_streaming(&mut chunk, trace, &mut RunControl::default())
+        self.run_recording(trace, &mut NullSink, &mut RunControl::default())
     }
 
     /// Runs to the end time or standstill, handing rows to `sink` in chunks of [`CHUNK_ROWS`]
@@ -245,6 +253,10 @@ impl Runner {
         control: &mut RunControl<'_>,
     ) -> Result<StopReason, SimError> {
         chunk.clear();
+        // Hand over when the chunk is full (its room, at least one row).
+        self.chunk_rows = chunk.spare_capacity().max(1);
+        self.keep_rows = false;
+        self.handed = 0;
         let result = self.run_loop(chunk, sink, control);
         let t_s = self.bench.t_s();
         let flushed = hand_over(chunk, sink, t_s).and_then(|()| {
@@ -256,6 +268,55 @@ impl Runner {
             (Ok(_), Err(e)) => Err(e),
             (Ok(stop), Ok(())) => Ok(stop),
         }
+    }
+
+    /// Runs to the end time or standstill, appending every row to `trace` and handing each
+    /// [`CHUNK_ROWS`] new rows to `sink` (a file) as they are recorded: one copy of the trace, in
+    /// memory, for the metrics, and the file written as the run goes. The trace grows by
+    /// [`CHUNK_ROWS`] rows at a time with `try_reserve` once its room is used up (reserve it with
+    /// [`Trace::reserved_for`] to keep the loop free of allocation); running out of memory ends
+    /// the run with [`SimError::Sink`].
+    ///
+    /// # Errors
+    ///
+    /// As [`Runner::run_streaming`]; in every case the rows recorded before have been handed to
+    /// the sink (and flushed).
+    pub fn run_recording(
+        &mut self,
+        trace: &mut Trace,
+        sink: &mut dyn TraceSink,
+        control: &mut RunControl<'_>,
+    ) -> Result<StopReason, SimError> {
+        self.chunk_rows = CHUNK_ROWS;
+        self.keep_rows = true;
+        self.handed = trace.len();
+        let result = self.run_loop(trace, sink, control);
+        let t_s = self.bench.t_s();
+        let flushed = self.hand_over_new(trace, sink, t_s).and_then(|()| {
+            sink.flush()
+                .map_err(|source| SimError::Sink { t_s, source })
+        });
+        match (result, flushed) {
+            (Err(e), _) => Err(e),
+            (Ok(_), Err(e)) => Err(e),
+            (Ok(stop), Ok(())) => Ok(stop),
+        }
+    }
+
+    /// Recording mode: hands the rows not yet handed over to the sink.
+    fn hand_over_new(
+        &mut self,
+        trace: &Trace,
+        sink: &mut dyn TraceSink,
+        t_s: f64,
+    ) -> Result<(), SimError> {
+        let (from, to) = (self.handed, trace.len());
+        if from >= to {
+            return Ok(());
+        }
+        self.handed = to;
+        sink.write_rows(&trace.columns_range(from..to))
+            .map_err(|source| SimError::Sink { t_s, source })
     }
 
     fn run_loop(
@@ -335,8 +396,9 @@ impl Runner {
     }
 
     /// Appends one row to the chunk, handing the chunk to the sink when it is full.
+    #[inline(always)]
     fn record(
-        &self,
+        &mut self,
         chunk: &mut Trace,
         sink: &mut dyn TraceSink,
         meas: &Measurement,
@@ -344,7 +406,17 @@ impl Runner {
         cmd: &BrakeCommand,
         signals: &Signals,
     ) -> Result<(), SimError> {
-        if chunk.spare_capacity() == 0 {
+        if self.keep_rows {
+            if chunk.len() - self.handed >= self.chunk_rows {
+                self.hand_over_new(chunk, sink, self.bench.t_s())?;
+            }
+            if chunk.spare_capacity() == 0 {
+                let t_s = self.bench.t_s();
+                chunk
+                    .try_grow(self.chunk_rows)
+                    .map_err(|source| SimError::Sink { t_s, source })?;
+            }
+        } else if chunk.len() >= self.chunk_rows {
             hand_over(chunk, sink, self.bench.t_s())?;
         }
         chunk.push(
@@ -364,8 +436,7 @@ impl Runner {
     /// A [`RunError`] holding the error and the samples recorded before it.
     pub fn run(mut self) -> Result<RunOutput, RunError> {
         let mut trace = Trace::reserved_for(self.trace_capacity());
-        let mut chunk = Trace::with_capacity(CHUNK_ROWS);
-        match self.run_streaming(&mut chunk, &mut trace, &mut RunControl::default()) {
+        match self.run_recording(&mut trace, &mut NullSink, &mut RunControl::default()) {
             Ok(stop) => Ok(RunOutput { trace, stop }),
             Err(error) => Err(RunError { trace, error }),
         }

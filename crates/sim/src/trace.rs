@@ -218,6 +218,31 @@ impl Trace {
         &self.columns[channel as usize]
     }
 
+    /// Rows `rows` of every column, in [`Channel::ALL`] order (no allocation).
+    ///
+    /// # Panics
+    /// If `rows` is outside the trace (a caller bug).
+    #[must_use]
+    pub fn columns_range(&self, rows: std::ops::Range<usize>) -> [&[f64]; CHANNEL_COUNT] {
+        std::array::from_fn(|i| &self.columns[i][rows.clone()])
+    }
+
+    /// Reserves room for `additional` more rows in every column, fallibly.
+    ///
+    /// # Errors
+    /// `OutOfMemory` when the memory is not there.
+    pub fn try_grow(&mut self, additional: usize) -> std::io::Result<()> {
+        for c in &mut self.columns {
+            c.try_reserve(additional).map_err(|e| {
+                std::io::Error::new(
+                    std::io::ErrorKind::OutOfMemory,
+                    format!("keeping the trace in memory: {e}"),
+                )
+            })?;
+        }
+        Ok(())
+    }
+
     /// Every column, in [`Channel::ALL`] order (no allocation).
     #[must_use]
     pub fn columns(&self) -> [&[f64]; CHANNEL_COUNT] {
@@ -225,6 +250,7 @@ impl Trace {
     }
 
     /// Appends one sample of every channel (no allocation while capacity lasts).
+    #[inline]
     pub fn push(
         &mut self,
         row: &TrueRow,

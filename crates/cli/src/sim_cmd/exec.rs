@@ -8,11 +8,10 @@ use std::path::Path;
 
 use absbench_core::fault;
 use absbench_sim::metrics::{self, Summary};
-use absbench_sim::runner::CHUNK_ROWS;
-use absbench_sim::sink::{CsvSink, ParquetSink, ThreadedSink, TraceFormat, trace_channel_names};
-use absbench_sim::{
-    Channel, RunControl, RunPlan, Runner, Scenario, SimError, Tee, Trace, TraceSink,
+use absbench_sim::sink::{
+    CsvSink, NullSink, ParquetSink, ThreadedSink, TraceFormat, trace_channel_names,
 };
+use absbench_sim::{Channel, RunControl, RunPlan, Runner, Scenario, SimError, Trace, TraceSink};
 use serde::Serialize;
 
 use crate::output::{OutputDir, StreamingFile};
@@ -298,7 +297,6 @@ fn run_into(
         None => Runner::new(&plan)?,
     };
     *trace = Trace::reserved_for(plan.max_rows());
-    let mut chunk = Trace::with_capacity(CHUNK_ROWS);
     let bar = progress_bar(scenario, opts.progress);
     let mut progress = |t_s: f64| bar.set_position((t_s * 1000.0) as u64);
     let mut control = RunControl {
@@ -306,8 +304,8 @@ fn run_into(
         progress: Some(&mut progress),
     };
     let result = match file {
-        Some(f) => runner.run_streaming(&mut chunk, &mut Tee(f, &mut *trace), &mut control),
-        None => runner.run_streaming(&mut chunk, trace, &mut control),
+        Some(f) => runner.run_recording(trace, f, &mut control),
+        None => runner.run_recording(trace, &mut NullSink, &mut control),
     };
     bar.finish_and_clear();
     result.map(|_| ())

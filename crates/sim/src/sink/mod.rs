@@ -112,6 +112,24 @@ impl TraceFormat {
     }
 }
 
+/// A sink that keeps nothing (for runs that only need the in-memory trace).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NullSink;
+
+impl TraceSink for NullSink {
+    fn write_rows(&mut self, _columns: &[&[f64]]) -> io::Result<()> {
+        Ok(())
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        Ok(())
+    }
+
+    fn finish(&mut self) -> io::Result<()> {
+        Ok(())
+    }
+}
+
 impl<T: TraceSink + ?Sized> TraceSink for &mut T {
     fn write_rows(&mut self, columns: &[&[f64]]) -> io::Result<()> {
         (**self).write_rows(columns)

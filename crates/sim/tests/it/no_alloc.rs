@@ -37,6 +37,24 @@ fn closed_loop_run_does_not_allocate() {
                 .unwrap();
         });
         assert!(trace.len() > 1000, "{kind}: {}", trace.len());
+        // Recording straight into a reserved trace, as the CLI does, with a sink for the file.
+        let mut runner = Runner::new(&RunPlan::new(&s).unwrap()).unwrap();
+        let mut kept = Trace::reserved_for(runner.trace_capacity());
+        let mut file = Trace::with_capacity(runner.trace_capacity());
+        let m = allocations_during(|| {
+            runner
+                .run_recording(&mut kept, &mut file, &mut RunControl::default())
+                .unwrap();
+        });
+        assert_eq!(m, 0, "{kind}: {m} allocations recording");
+        assert_eq!(kept.len(), file.len(), "{kind}: the sink got every row once");
+        let same = absbench_sim::Channel::ALL.iter().all(|&c| {
+            kept.get(c)
+                .iter()
+                .zip(file.get(c))
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        });
+        assert!(same, "{kind}: the sink's rows differ from the kept ones");
         assert_eq!(n, 0, "{kind}: {n} allocations in the loop");
     }
 }
