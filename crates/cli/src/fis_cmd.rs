@@ -329,6 +329,12 @@ fn eval_lines<W: Write>(
         n += 1;
         let text = std::str::from_utf8(&line)
             .map_err(|_| anyhow::anyhow!("{name}: line {n}: not text (invalid utf-8)"))?;
+        // A byte-order mark (spreadsheets write one) is not part of the first row.
+        let text = if n == 1 {
+            text.strip_prefix('\u{feff}').unwrap_or(text)
+        } else {
+            text
+        };
         match parse_row(text, row) {
             Err(msg) => bail!("{name}: line {n}: {msg}"),
             Ok(false) => continue,

@@ -10,13 +10,16 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, LazyLock, OnceLock};
 
 use anyhow::Context;
-use signal_hook::consts::{SIGINT, SIGTERM};
+use signal_hook::consts::{SIGINT, SIGTERM, SIGXFSZ};
 use signal_hook::flag;
 
 static STOP: LazyLock<Arc<AtomicBool>> = LazyLock::new(|| Arc::new(AtomicBool::new(false)));
 /// The last signal received (0 for none).
 static LAST: LazyLock<Arc<AtomicUsize>> = LazyLock::new(|| Arc::new(AtomicUsize::new(0)));
 static INSTALLED: OnceLock<Result<(), String>> = OnceLock::new();
+/// Set by SIGXFSZ (the write that exceeded the limit reports the error itself).
+static FILE_SIZE_EXCEEDED: LazyLock<Arc<AtomicBool>> =
+    LazyLock::new(|| Arc::new(AtomicBool::new(false)));
 
 /// The exit code for a process ended by `signal` (128 + the signal number).
 fn code_for(signal: i32) -> u8 {
@@ -43,6 +46,10 @@ pub fn install() -> anyhow::Result<()> {
                     flag::register_usize(sig, Arc::clone(&LAST), sig as usize)?;
                     flag::register(sig, Arc::clone(&STOP))?;
                 }
+                // A file-size limit (`ulimit -f`) would kill the process with SIGXFSZ mid-write;
+                // handled, the write fails with EFBIG instead and the run ends `failed`, with its
+                // summary, like any other write error (a full disk).
+                flag::register(SIGXFSZ, Arc::clone(&FILE_SIZE_EXCEEDED))?;
                 Ok(())
             };
             register().map_err(|e| e.to_string())

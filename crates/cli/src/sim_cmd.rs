@@ -121,7 +121,9 @@ pub struct PaperArgs {
 
 /// Runs one simulation subcommand.
 pub fn run(cmd: SimCommand) -> anyhow::Result<ExitCode> {
-    signals::install()?;
+    // The handlers are installed once the inputs are read (`start_runs`): until then a signal
+    // ends the process as usual, since nothing has been computed yet (and reading a file cannot
+    // be interrupted by a flag).
     match cmd {
         SimCommand::Run(a) => cmd_run(&a),
         SimCommand::Compare(a) => cmd_compare(&a),
@@ -173,8 +175,9 @@ fn folder_name(name: &str) -> String {
 }
 
 /// Prepares an output folder for `command`, clearing what absbench wrote there before, so that
-/// two runs never mix.
+/// two runs never mix; from here on SIGINT and SIGTERM stop the runs cooperatively.
 fn prepare_out(path: &Path, command: &str, force: bool) -> anyhow::Result<OutputDir> {
+    signals::install()?;
     let dir = OutputDir::prepare(path, command, force)?;
     dir.clear_owned()?;
     Ok(dir)
@@ -306,7 +309,7 @@ fn cmd_run(a: &RunArgs) -> anyhow::Result<ExitCode> {
         // The paper's figures set the bench ("real") beside the simplified model ("simulated": ideal
         // brake and sensors) run with the same controller.
         let sdir = dir.subdir(Path::new("simulated"))?;
-        let s = simulate(
+        let mut s = simulate(
             &scenario.simplified(),
             Some(&sdir),
             RunOptions {
@@ -314,6 +317,7 @@ fn cmd_run(a: &RunArgs) -> anyhow::Result<ExitCode> {
                 ..opts
             },
         )?;
+        s.model = "simulated model";
         figure(&dir, "figure", |stem| {
             figures::run_figure(stem, &o, Some(&s))
         })?;
@@ -416,11 +420,9 @@ fn cmd_paper(a: &PaperArgs) -> anyhow::Result<ExitCode> {
                 .iter()
                 .map(|&k| simulate(&s.with_controller(k), None, opts).map(|o| o.summary))
                 .collect::<anyhow::Result<Vec<_>>>()?;
-            Ok((
-                simulate(s, Some(&test), opts)?,
-                simulate(&s.simplified(), Some(&sim_dir), opts)?,
-                others,
-            ))
+            let mut simulated = simulate(&s.simplified(), Some(&sim_dir), opts)?;
+            simulated.model = "simulated model";
+            Ok((simulate(s, Some(&test), opts)?, simulated, others))
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let mut tests = Vec::with_capacity(runs.len());

@@ -62,22 +62,45 @@ pub(crate) fn check_range(
     }
 }
 
-/// Checks that `value` is finite and strictly positive.
+/// The largest value any parameter may take (a bound against absurd inputs such as 1e300).
+pub(crate) const MAX_PARAM: f64 = 1e12;
+
+/// The fastest speed a speed parameter (cut-out, gain scheduling, freeze) may name, m/s: well above
+/// any bench's belt (200 km/h ≈ 56 m/s).
+pub(crate) const MAX_SPEED_MPS: f64 = 100.0;
+
+/// Checks that `value` is finite, strictly positive and at most [`MAX_PARAM`].
 pub(crate) fn check_positive(
     controller: &'static str,
     field: &'static str,
     value: f64,
 ) -> Result<(), ControlError> {
-    if value.is_finite() && value > 0.0 {
+    if value.is_finite() && value > 0.0 && value <= MAX_PARAM {
         Ok(())
     } else {
         Err(ControlError::InvalidParam {
             controller,
             field,
             value,
-            reason: "must be finite and > 0",
+            reason: "must be finite, > 0 and <= 1e12",
         })
     }
+}
+
+/// Checks that a speed parameter is finite and in [0, [`MAX_SPEED_MPS`]] m/s.
+pub(crate) fn check_speed(
+    controller: &'static str,
+    field: &'static str,
+    value: f64,
+) -> Result<(), ControlError> {
+    check_range(
+        controller,
+        field,
+        value,
+        0.0,
+        MAX_SPEED_MPS,
+        "must be in [0, 100] m/s",
+    )
 }
 
 /// Checks that `value` is finite and ≥ 0.
@@ -86,14 +109,14 @@ pub(crate) fn check_non_negative(
     field: &'static str,
     value: f64,
 ) -> Result<(), ControlError> {
-    if value.is_finite() && value >= 0.0 {
+    if value.is_finite() && value >= 0.0 && value <= MAX_PARAM {
         Ok(())
     } else {
         Err(ControlError::InvalidParam {
             controller,
             field,
             value,
-            reason: "must be finite and >= 0",
+            reason: "must be finite, >= 0 and <= 1e12",
         })
     }
 }

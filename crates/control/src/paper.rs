@@ -169,7 +169,7 @@ impl PaperFuzzyParams {
             1.0,
             "must be in [0, 1]",
         )?;
-        check_non_negative(C, "cutout_speed_mps", self.cutout_speed_mps)?;
+        crate::error::check_speed(C, "cutout_speed_mps", self.cutout_speed_mps)?;
         check_range(
             C,
             "engage_slip",

@@ -26,6 +26,7 @@
 //! ```
 
 pub mod conventions;
+pub mod io;
 pub mod nominal;
 pub mod units;
 

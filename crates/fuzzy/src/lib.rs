@@ -200,7 +200,7 @@ impl Fis {
     /// [`FisError::Io`] when the file cannot be read; otherwise a [`FisError::File`] that names
     /// the file and wraps the parse error (which names the line).
     pub fn from_path(path: &Path) -> Result<Self, FisError> {
-        let bytes = std::fs::read(path).map_err(|error| FisError::Io {
+        let bytes = read_bounded(path, MAX_FIS_BYTES).map_err(|error| FisError::Io {
             path: path.to_path_buf(),
             error,
         })?;
@@ -329,6 +329,31 @@ impl Fis {
         self.eval_into(inputs, &mut s, &mut out);
         out
     }
+}
+
+/// The largest `.fis` file read, bytes (4 MiB; MATLAB's own files are a few kB).
+pub const MAX_FIS_BYTES: u64 = 4 << 20;
+
+/// Reads a regular file of at most `max` bytes (never a FIFO, a device or a folder).
+fn read_bounded(path: &Path, max: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    if !std::fs::metadata(path)?.is_file() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file",
+        ));
+    }
+    let mut buf = Vec::new();
+    std::fs::File::open(path)?
+        .take(max.saturating_add(1))
+        .read_to_end(&mut buf)?;
+    if buf.len() as u64 > max {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("larger than the limit of {max} bytes"),
+        ));
+    }
+    Ok(buf)
 }
 
 #[cfg(test)]

@@ -43,6 +43,9 @@ pub(crate) struct Outcome {
     pub at_s: Option<f64>,
     /// The scenario's warnings and the run's own (no standstill, a poor estimate, faults).
     pub warnings: Vec<String>,
+    /// Which model of the bench ran: empty for the bench itself, `simulated model` for the
+    /// simplified one the paper's figures set beside it (for messages).
+    pub model: &'static str,
 }
 
 /// What goes into `summary.json`: the status, then the metrics.
@@ -215,6 +218,7 @@ fn simulate_with(
         status: Status::Running,
         at_s: None,
         warnings: scenario.warning_lines(),
+        model: "",
     };
     if let Some(dir) = dir {
         write_summary(dir, &o)?;
@@ -271,10 +275,18 @@ fn simulate_with(
         &scenario.name,
         scenario.controller_kind().name(),
     );
-    o.warnings
-        .extend(run_warnings(scenario, &o.trace, &o.summary));
-    if let Some(dir) = dir {
-        write_summary(dir, &o)?;
+    if !o.trace.is_empty() {
+        o.warnings
+            .extend(run_warnings(scenario, &o.trace, &o.summary));
+    }
+    if let Some(dir) = dir
+        && let Err(e) = write_summary(dir, &o)
+    {
+        // The disk is full, most likely: say what happened to the run too.
+        return Err(match &o.error {
+            Some(reason) => e.context(format!("the run failed first: {reason}")),
+            None => e,
+        });
     }
     Ok(o)
 }

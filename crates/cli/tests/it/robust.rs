@@ -148,14 +148,14 @@ fn parquet_traces_are_written_whole_with_their_footer() {
 
 #[test]
 fn a_full_disk_fails_the_run_with_its_reason_and_keeps_what_was_written() {
-    // A file-size limit stands in for a full disk: writes past it fail with EFBIG (SIGXFSZ is
-    // ignored, as a shell's `trap '' XFSZ` leaves it for the program it runs).
+    // A file-size limit stands in for a full disk: absbench handles SIGXFSZ, so writes past it
+    // fail with EFBIG instead of killing the process.
     let dir = tempfile::tempdir().unwrap();
     let scen = write(dir.path(), "s.toml", SCENARIO);
     let out = dir.path().join("out");
     let bin = env!("CARGO_BIN_EXE_absbench");
     let script = format!(
-        "trap '' XFSZ; ulimit -f 200; exec '{bin}' run --no-plots '{}' --out '{}'",
+        "ulimit -f 200; exec '{bin}' run --no-plots '{}' --out '{}'",
         scen.display(),
         out.display()
     );

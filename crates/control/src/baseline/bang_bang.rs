@@ -3,7 +3,7 @@
 use absbench_core::{BrakeCommand, Controller, Measurement, Signals, units::BAR_TO_PA};
 
 use super::modulating;
-use crate::error::{ControlError, check_non_negative, check_positive, check_range};
+use crate::error::{ControlError, check_positive, check_range};
 use crate::estimate::ObserverParams;
 use crate::front_end::FrontEnd;
 use crate::model::BenchModel;
@@ -90,7 +90,7 @@ impl BangBangParams {
         )?;
         check_range(C, "slip_ref", self.slip_ref, 0.0, 1.0, "must be in [0, 1]")?;
         check_positive(C, "rate_pa_per_s", self.rate_pa_per_s)?;
-        check_non_negative(C, "cutout_speed_mps", self.cutout_speed_mps)?;
+        crate::error::check_speed(C, "cutout_speed_mps", self.cutout_speed_mps)?;
         self.cap_settings().validate(C)?;
         Ok(())
     }

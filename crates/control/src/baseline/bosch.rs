@@ -6,7 +6,7 @@
 use absbench_core::{BrakeCommand, Controller, Measurement, Signals, units::BAR_TO_PA};
 
 use super::modulating;
-use crate::error::{ControlError, check_non_negative, check_positive, check_range};
+use crate::error::{ControlError, check_positive, check_range};
 use crate::estimate::ObserverParams;
 use crate::front_end::FrontEnd;
 use crate::model::BenchModel;
@@ -235,7 +235,7 @@ impl BoschParams {
                 reason: "must be >= 1",
             });
         }
-        check_non_negative(C, "cutout_speed_mps", self.cutout_speed_mps)?;
+        crate::error::check_speed(C, "cutout_speed_mps", self.cutout_speed_mps)?;
         check_range(
             C,
             "step_lock_fraction",
@@ -261,7 +261,7 @@ impl BoschParams {
                 reason: "must be in [1, 8]",
             });
         }
-        check_non_negative(C, "accel_filter_speed_mps", self.accel_filter_speed_mps)?;
+        crate::error::check_speed(C, "accel_filter_speed_mps", self.accel_filter_speed_mps)?;
         check_range(
             C,
             "dump_step_fraction",

@@ -129,8 +129,8 @@ impl OracleParams {
         )?;
         check_non_negative(C, "kp_pa", self.kp_pa)?;
         check_non_negative(C, "ki_pa_per_s", self.ki_pa_per_s)?;
-        check_non_negative(C, "cutout_speed_mps", self.cutout_speed_mps)?;
-        check_non_negative(C, "gain_speed_ref_mps", self.gain_speed_ref_mps)?;
+        crate::error::check_speed(C, "cutout_speed_mps", self.cutout_speed_mps)?;
+        crate::error::check_speed(C, "gain_speed_ref_mps", self.gain_speed_ref_mps)?;
         check_range(
             C,
             "monotone_slip_ref",

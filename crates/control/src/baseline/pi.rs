@@ -109,7 +109,7 @@ impl PiParams {
         check_range(C, "slip_ref", self.slip_ref, 0.0, 1.0, "must be in [0, 1]")?;
         check_non_negative(C, "kp_pa", self.kp_pa)?;
         check_non_negative(C, "ki_pa_per_s", self.ki_pa_per_s)?;
-        check_non_negative(C, "cutout_speed_mps", self.cutout_speed_mps)?;
+        crate::error::check_speed(C, "cutout_speed_mps", self.cutout_speed_mps)?;
         check_range(
             C,
             "reset_slip",
@@ -119,7 +119,7 @@ impl PiParams {
             "must be in [0, 1]",
         )?;
         self.cap_settings().validate(C)?;
-        check_non_negative(C, "gain_speed_ref_mps", self.gain_speed_ref_mps)?;
+        crate::error::check_speed(C, "gain_speed_ref_mps", self.gain_speed_ref_mps)?;
         Ok(())
     }
 }

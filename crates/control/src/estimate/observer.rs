@@ -120,8 +120,41 @@ impl ObserverParams {
             1.0,
             "must be in (0, 1]",
         )?;
-        check_non_negative(C, "freeze_wheel_speed_mps", self.freeze_wheel_speed_mps)?;
-        check_positive(C, "mu_max", self.mu_max)?;
+        crate::error::check_speed(C, "freeze_wheel_speed_mps", self.freeze_wheel_speed_mps)?;
+        check_range(
+            C,
+            "mu_max",
+            self.mu_max,
+            1e-3,
+            10.0,
+            "must be in [0.001, 10]",
+        )?;
+        let n = |v: u32| f64::from(v);
+        check_range(
+            C,
+            "wheel_notches",
+            n(self.wheel_notches),
+            0.0,
+            1e4,
+            "must be in 0..=10000 (0: unknown)",
+        )?;
+        let samples = "must be in 0..=1000000 samples";
+        check_range(
+            C,
+            "pressure_zero_settle_samples",
+            n(self.pressure_zero_settle_samples),
+            0.0,
+            1e6,
+            samples,
+        )?;
+        check_range(
+            C,
+            "free_rolling_samples",
+            n(self.free_rolling_samples),
+            0.0,
+            1e6,
+            samples,
+        )?;
         Ok(())
     }
 }

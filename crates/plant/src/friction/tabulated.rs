@@ -5,6 +5,9 @@ use crate::fmt::fmt_num;
 use crate::friction::MAX_MU;
 use std::path::Path;
 
+/// The largest CSV curve file read, bytes (16 MiB; 100 000 points take about 2 MB).
+pub const MAX_CSV_BYTES: u64 = 16 << 20;
+
 /// A µ–s curve given by points, interpolated by a monotone piecewise-cubic Hermite spline
 /// (PCHIP, Fritsch–Carlson), so the interpolant never overshoots the data: between two points it stays
 /// between their values, and it keeps every local maximum of the data where the data has it.
@@ -55,14 +58,25 @@ impl TabulatedCurve {
     /// for a missing or wrong header, a line without exactly two fields, a bad number, and every check of
     /// [`TabulatedCurve::from_points`].
     pub fn from_csv_path(path: &Path) -> Result<Self, PlantError> {
-        let text = std::fs::read_to_string(path).map_err(|source| PlantError::Io {
+        let io = |source| PlantError::Io {
             path: path.to_path_buf(),
             source,
+        };
+        let bytes = absbench_core::io::read_bounded(path, MAX_CSV_BYTES).map_err(io)?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            io(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "not valid UTF-8 text (byte {})",
+                    e.utf8_error().valid_up_to()
+                ),
+            ))
         })?;
         Self::from_csv_str(&text, path)
     }
 
     /// Parses CSV text as [`TabulatedCurve::from_csv_path`] does; `path` only labels the errors.
+    /// At most [`crate::MAX_SCHEDULE_POINTS`] points.
     ///
     /// # Errors
     ///
@@ -109,6 +123,15 @@ impl TabulatedCurve {
                 s.parse::<f64>()
                     .map_err(|_| err(line_no, format!("{name} `{s}` is not a number")))
             };
+            if slip.len() >= crate::MAX_SCHEDULE_POINTS {
+                return Err(err(
+                    line_no,
+                    format!(
+                        "more than {} points: a curve table is limited to that many",
+                        crate::MAX_SCHEDULE_POINTS
+                    ),
+                ));
+            }
             slip.push(parse("slip", fields[0])?);
             mu.push(parse("mu", fields[1])?);
             lines.push(line_no);

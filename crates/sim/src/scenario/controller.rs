@@ -122,6 +122,23 @@ pub(crate) fn config(
             spans.insert(k.get_ref().clone(), (k.span(), v.span()));
         }
     }
+    if matches!(kind, ControllerKind::None | ControllerKind::Oracle)
+        && let Some((key_span, _)) = spans.get("estimator")
+    {
+        p.at(
+            Some(key_span.clone()),
+            format!(
+                "controller kind `{}` has no estimator ({}): remove `[controller.estimator]`",
+                kind.name(),
+                if kind == ControllerKind::None {
+                    "the demand passes through"
+                } else {
+                    "it is given the true speed and surface"
+                }
+            ),
+        );
+        return None;
+    }
     // Schema version 1 wrote the paper controller's estimator keys flat.
     if kind == ControllerKind::PaperFuzzy {
         let mut ok = true;

@@ -150,16 +150,7 @@ impl Scenario {
             path: path.to_path_buf(),
             source,
         };
-        let len = std::fs::metadata(path).map_err(io)?.len();
-        if len > MAX_SCENARIO_BYTES as u64 {
-            return Err(Self::whole_file(
-                path,
-                format!(
-                    "the file has {len} bytes: scenario files are limited to {MAX_SCENARIO_BYTES}"
-                ),
-            ));
-        }
-        let bytes = std::fs::read(path).map_err(io)?;
+        let bytes = absbench_core::io::read_bounded(path, MAX_SCENARIO_BYTES as u64).map_err(io)?;
         let text = String::from_utf8(bytes).map_err(|e| {
             Self::whole_file(
                 path,
@@ -637,7 +628,7 @@ fn schedules(
             d.get_ref().interpolation.as_ref(),
             (&d.get_ref().points_n, "points_n"),
             (&d.get_ref().constant_n, "constant_n"),
-            Bounds::above(0.0, 1e6),
+            Bounds::above(0.0, bench.limits.normal_load_n.max),
             1.0,
         ),
     };

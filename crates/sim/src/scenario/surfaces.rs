@@ -11,6 +11,9 @@ use super::error::Problems;
 use super::raw::{self, Sp};
 use super::sp;
 
+/// The most surface segments a scenario may have.
+pub const MAX_SURFACES: usize = 1000;
+
 pub(crate) fn surfaces(
     p: &mut Problems<'_>,
     raw: &[Sp<raw::RawSurface>],
@@ -20,6 +23,16 @@ pub(crate) fn surfaces(
         p.at(
             None,
             "no `[[surface]]` given: at least one surface is needed",
+        );
+        return Vec::new();
+    }
+    if raw.len() > MAX_SURFACES {
+        p.at(
+            sp(&raw[MAX_SURFACES]),
+            format!(
+                "{} `[[surface]]` segments: at most {MAX_SURFACES} are allowed",
+                raw.len()
+            ),
         );
         return Vec::new();
     }

@@ -47,7 +47,11 @@ fn closed_loop_run_does_not_allocate() {
                 .unwrap();
         });
         assert_eq!(m, 0, "{kind}: {m} allocations recording");
-        assert_eq!(kept.len(), file.len(), "{kind}: the sink got every row once");
+        assert_eq!(
+            kept.len(),
+            file.len(),
+            "{kind}: the sink got every row once"
+        );
         let same = absbench_sim::Channel::ALL.iter().all(|&c| {
             kept.get(c)
                 .iter()

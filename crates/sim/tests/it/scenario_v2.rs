@@ -290,3 +290,72 @@ fn a_byte_order_mark_is_accepted() {
     let s = parse(&format!("\u{feff}{V2}")).unwrap();
     assert_eq!(s.name, "v2");
 }
+
+#[test]
+fn devices_fifos_and_huge_files_are_refused_without_reading_them() {
+    // The whole chain, as the CLI prints it.
+    fn chain(e: &dyn std::error::Error) -> String {
+        match e.source() {
+            Some(s) => format!("{e}: {}", chain(s)),
+            None => e.to_string(),
+        }
+    }
+    // `/dev/zero` reports a length of 0 and never ends: refused as not a regular file.
+    let e = chain(&Scenario::from_path(std::path::Path::new("/dev/zero")).unwrap_err());
+    assert!(e.contains("not a regular file"), "{e}");
+    let dir = tempfile::tempdir().unwrap();
+    // A FIFO would block on open.
+    let fifo = dir.path().join("fifo.csv");
+    assert!(
+        std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let text = V2.replace("road = \"dry-asphalt\"", "csv = \"fifo.csv\"");
+    let path = dir.path().join("s.toml");
+    std::fs::write(&path, &text).unwrap();
+    let e = chain(&Scenario::from_path(&path).unwrap_err());
+    assert!(e.contains("not a regular file"), "{e}");
+    // A CSV curve with more points than a table may have.
+    let mut csv = String::from("slip,mu\n");
+    for i in 0..=absbench_plant::MAX_SCHEDULE_POINTS {
+        csv.push_str(&format!("{},{}\n", i as f64 / 200_000.0, 0.5));
+    }
+    std::fs::write(dir.path().join("big.csv"), csv).unwrap();
+    let text = V2.replace("road = \"dry-asphalt\"", "csv = \"big.csv\"");
+    std::fs::write(&path, &text).unwrap();
+    let e = Scenario::from_path(&path).unwrap_err().to_string();
+    assert!(e.contains("more than 100000 points"), "{e}");
+}
+
+#[test]
+fn absurd_controller_values_are_refused() {
+    let text = V2.replace(
+        "kind = \"paper-fuzzy\"",
+        "kind = \"paper-fuzzy\"\ncutout_speed_mps = 1e300",
+    );
+    one_problem(
+        &text,
+        7,
+        "`controller.cutout_speed_mps` = 1e300 is out of range",
+    );
+    let text = format!("{V2}[controller.estimator]\nwheel_notches = 1000000000\n");
+    one_problem(&text, 11, "wheel_notches");
+    let text = format!("{V2}[controller.estimator]\nmu_max = 1e300\n");
+    one_problem(&text, 11, "mu_max");
+    let text = V2.replace("kind = \"paper-fuzzy\"", "kind = \"oracle\"")
+        + "[controller.estimator]\nforgetting = 0.9\n";
+    one_problem(&text, 10, "has no estimator");
+}
+
+#[test]
+fn too_many_surfaces_are_refused() {
+    let mut text = V2.to_owned();
+    for i in 1..=1000 {
+        text.push_str(&format!("[[surface]]\nfrom_s = {i}.0\nroad = \"ice\"\n"));
+    }
+    let e = parse(&text).err().unwrap().to_string();
+    assert!(e.contains("at most 1000"), "{}", &e[..e.len().min(300)]);
+}
