@@ -109,7 +109,7 @@ pub(crate) fn check_non_negative(
     field: &'static str,
     value: f64,
 ) -> Result<(), ControlError> {
-    if value.is_finite() && value >= 0.0 && value <= MAX_PARAM {
+    if (0.0..=MAX_PARAM).contains(&value) {
         Ok(())
     } else {
         Err(ControlError::InvalidParam {
