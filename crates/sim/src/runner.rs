@@ -259,15 +259,8 @@ impl Runner {
         self.handed = 0;
         let result = self.run_loop(chunk, sink, control);
         let t_s = self.bench.t_s();
-        let flushed = hand_over(chunk, sink, t_s).and_then(|()| {
-            sink.flush()
-                .map_err(|source| SimError::Sink { t_s, source })
-        });
-        match (result, flushed) {
-            (Err(e), _) => Err(e),
-            (Ok(_), Err(e)) => Err(e),
-            (Ok(stop), Ok(())) => Ok(stop),
-        }
+        let handed = hand_over(chunk, sink, t_s);
+        end_run(result, handed, sink, t_s)
     }
 
     /// Runs to the end time or standstill, appending every row to `trace` and handing each
@@ -292,15 +285,8 @@ impl Runner {
         self.handed = trace.len();
         let result = self.run_loop(trace, sink, control);
         let t_s = self.bench.t_s();
-        let flushed = self.hand_over_new(trace, sink, t_s).and_then(|()| {
-            sink.flush()
-                .map_err(|source| SimError::Sink { t_s, source })
-        });
-        match (result, flushed) {
-            (Err(e), _) => Err(e),
-            (Ok(_), Err(e)) => Err(e),
-            (Ok(stop), Ok(())) => Ok(stop),
-        }
+        let handed = self.hand_over_new(trace, sink, t_s);
+        end_run(result, handed, sink, t_s)
     }
 
     /// Recording mode: hands the rows not yet handed over to the sink.
@@ -440,6 +426,24 @@ impl Runner {
             Ok(stop) => Ok(RunOutput { trace, stop }),
             Err(error) => Err(RunError { trace, error }),
         }
+    }
+}
+
+/// The end of a run: the last rows were handed over (`handed`); flushes the sink and returns the
+/// run's own error first, else the sink's.
+fn end_run(
+    result: Result<StopReason, SimError>,
+    handed: Result<(), SimError>,
+    sink: &mut dyn TraceSink,
+    t_s: f64,
+) -> Result<StopReason, SimError> {
+    let flushed = handed.and_then(|()| {
+        sink.flush()
+            .map_err(|source| SimError::Sink { t_s, source })
+    });
+    match (result, flushed) {
+        (Err(e), _) | (Ok(_), Err(e)) => Err(e),
+        (Ok(stop), Ok(())) => Ok(stop),
     }
 }
 
