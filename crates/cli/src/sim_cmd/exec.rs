@@ -157,11 +157,28 @@ fn run_warnings(scenario: &Scenario, trace: &Trace, summary: &Summary) -> Vec<St
             summary.simulated_time_s, summary.final_speed_mps
         ));
     }
-    if let Some(e) = summary.belt_speed_estimate_rmse_mps
-        && e > 1.0
+    // The estimate over the whole run, not only the ABS window (which is empty when the driver
+    // never brakes, while v̂ can still drift).
+    let (mut sq, mut n) = (0.0, 0usize);
+    for (est, v) in trace
+        .get(Channel::BeltSpeedEst)
+        .iter()
+        .zip(trace.get(Channel::BeltSpeed))
     {
+        if est.is_finite() && v.is_finite() {
+            sq += (est - v) * (est - v);
+            n += 1;
+        }
+    }
+    let whole_rms = (n > 0).then(|| (sq / n as f64).sqrt());
+    let worst = summary
+        .belt_speed_estimate_rmse_mps
+        .into_iter()
+        .chain(whole_rms)
+        .fold(f64::NAN, f64::max);
+    if worst > 1.0 {
         w.push(format!(
-            "the belt-speed estimate is off by {e:.2} m/s RMS (more than 1 m/s)"
+            "the belt-speed estimate is off by {worst:.2} m/s RMS (more than 1 m/s)"
         ));
     }
     if summary.fault_time_s > 0.0 {

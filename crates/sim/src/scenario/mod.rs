@@ -507,7 +507,13 @@ fn validate(
     };
     let t = times(&raw, p);
     let bench = bench::bench(&raw, p);
+    let max_speed_ok = raw
+        .bench
+        .as_ref()
+        .and_then(|b| b.max_belt_speed_kph.as_ref())
+        .is_none_or(|v| (0.0..=1000.0).contains(v.get_ref()) && *v.get_ref() > 0.0);
     if let Some(v0) = t.initial_speed_mps
+        && max_speed_ok
         && bench.limits.check_belt_speed_mps(v0).is_err()
     {
         p.at(
