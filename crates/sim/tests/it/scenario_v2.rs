@@ -359,3 +359,19 @@ fn too_many_surfaces_are_refused() {
     let e = parse(&text).err().unwrap().to_string();
     assert!(e.contains("at most 1000"), "{}", &e[..e.len().min(300)]);
 }
+
+#[test]
+fn a_scenario_file_over_the_size_limit_is_refused_before_parsing() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("big.toml");
+    let mut text = V2.to_owned();
+    text.push_str("# ");
+    text.push_str(&"x".repeat(absbench_sim::scenario::MAX_SCENARIO_BYTES));
+    std::fs::write(&path, &text).unwrap();
+    let e = Scenario::from_path(&path).unwrap_err();
+    let chain = format!(
+        "{e}: {}",
+        std::error::Error::source(&e).map_or(String::new(), |s| s.to_string())
+    );
+    assert!(chain.contains("larger than the limit"), "{chain}");
+}
