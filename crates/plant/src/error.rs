@@ -48,8 +48,8 @@ pub enum PlantError {
         #[source]
         source: std::io::Error,
     },
-    /// A friction-curve file is malformed at a line.
-    #[error("{}:{line}: {msg}", path.display())]
+    /// A friction-curve file is malformed at a line (or as a whole: `path: msg`, no line).
+    #[error("{}{}: {msg}", path.display(), if *line > 0 { format!(":{line}") } else { String::new() })]
     Csv {
         /// The file.
         path: PathBuf,

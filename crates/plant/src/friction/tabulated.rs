@@ -404,7 +404,7 @@ mod tests {
         assert!(e("s,m\n").starts_with("belt.csv:1: expected the header"));
         assert!(e("slip,mu\n0,0,1\n").starts_with("belt.csv:2: expected 2 fields"));
         assert!(e("slip,mu\n0,0\n").contains("at least 2"));
-        assert!(e("# only a comment\n").starts_with("belt.csv:0: empty file"));
+        assert!(e("# only a comment\n").starts_with("belt.csv: empty file"));
         assert!(e("slip,mu\n0,0\n\n0.5,-0.2\n").starts_with("belt.csv:4: mu -0.2"));
     }
 

@@ -50,7 +50,7 @@ fn malformed_files_name_the_file_and_line() {
             ":4:",
             "mu 50 must be finite and in [0, 3]",
         ),
-        ("slip,mu\n0.5,1.0\n", ":0:", "at least 2"),
+        ("slip,mu\n0.5,1.0\n", ": ", "at least 2"),
         ("mu,slip\n", ":1:", "header"),
         (
             "slip,mu\n0,0\n1.5,0.7\n",

@@ -467,7 +467,7 @@ fn times(raw: &RawScenario, p: &mut Problems<'_>) -> Times {
             &raw.control_period_s,
             "control_period_s",
             0.01,
-            Bounds::above(0.0, 1.0),
+            Bounds::within(1e-6, 1.0),
         ),
     }
 }
