@@ -370,27 +370,15 @@ fn plan(
                     reason,
                     ..
                 } => {
-                    let (key, scale) = RENAMED_FIELDS
-                        .iter()
-                        .find(|(f, _, _)| f == field)
-                        .map_or((*field, 1.0), |(_, k, s)| (*k, *s));
-                    let (name, span) = if let Some((_, v)) = spans.get(key) {
-                        (format!("controller.{key}"), Some(v.clone()))
-                    } else if let Some((_, v)) = spans.get("estimator") {
-                        (
-                            format!("controller.estimator.{key}"),
-                            find_key(ctx.text, v.clone(), key).or(Some(v.clone())),
-                        )
-                    } else {
-                        (format!("controller.{key}"), sp(table))
-                    };
-                    p.at(
-                        span,
-                        format!(
-                            "`{name}` = {} is out of range: {reason}",
-                            crate::fmt_num(value * scale)
-                        ),
-                    );
+                    // Every key that is out of range on its own, so that all are named at once;
+                    // when none is, the error is between keys (min above max): name that one.
+                    let mut alone = alone_invalid(table, ctx);
+                    if alone.is_empty() {
+                        alone.push((field, *value, reason));
+                    }
+                    for (field, value, reason) in alone {
+                        report_invalid(p, field, value, reason, table, spans, ctx);
+                    }
                 }
                 ControlError::FisLoad { path, .. } | ControlError::FisShape { path, .. } => {
                     let key = if road_path.as_deref() == Some(path.as_path()) {
@@ -406,6 +394,128 @@ fn plan(
             None
         }
     }
+}
+
+/// The `InvalidParam` errors of each `[controller]` key (and `[controller.estimator]` key) set
+/// alone on the kind's defaults.
+fn alone_invalid(
+    table: &Sp<Table>,
+    ctx: &BenchContext<'_>,
+) -> Vec<(&'static str, f64, &'static str)> {
+    let Some(kind) = table
+        .get_ref()
+        .iter()
+        .find(|(k, _)| k.get_ref() == "kind")
+        .and_then(|(_, v)| v.get_ref().as_str())
+        .and_then(ControllerKind::from_name)
+    else {
+        return Vec::new();
+    };
+    // (the key set alone, the table holding it)
+    let mut singles: Vec<(String, toml::Table)> = Vec::new();
+    for (k, v) in table.get_ref() {
+        match (k.get_ref().as_str(), v.get_ref()) {
+            ("kind", _) => {}
+            ("estimator", toml::Value::Table(inner)) => {
+                for (ik, iv) in inner {
+                    let est = toml::Table::from_iter([(ik.clone(), iv.clone())]);
+                    singles.push((
+                        ik.clone(),
+                        toml::Table::from_iter([("estimator".to_owned(), toml::Value::Table(est))]),
+                    ));
+                }
+            }
+            (key, value) => {
+                let key = if ctx.schema_version < 2 && ESTIMATOR_KEYS.contains(&key) {
+                    // Version 1 wrote these flat.
+                    singles.push((
+                        key.to_owned(),
+                        toml::Table::from_iter([(
+                            "estimator".to_owned(),
+                            toml::Value::Table(toml::Table::from_iter([(
+                                key.to_owned(),
+                                value.clone(),
+                            )])),
+                        )]),
+                    ));
+                    continue;
+                } else {
+                    key
+                };
+                singles.push((
+                    key.to_owned(),
+                    toml::Table::from_iter([(key.to_owned(), value.clone())]),
+                ));
+            }
+        }
+    }
+    let mut out: Vec<(&'static str, f64, &'static str)> = Vec::new();
+    for (key, single) in singles {
+        let value = toml::Value::Table(single);
+        let config = match kind {
+            ControllerKind::None => value.try_into().map(ControllerConfig::None),
+            ControllerKind::PaperFuzzy => value.try_into().map(ControllerConfig::PaperFuzzy),
+            ControllerKind::BangBang => value.try_into().map(ControllerConfig::BangBang),
+            ControllerKind::Pi => value.try_into().map(ControllerConfig::Pi),
+            ControllerKind::Bosch => value.try_into().map(ControllerConfig::Bosch),
+            ControllerKind::Oracle => value.try_into().map(ControllerConfig::Oracle),
+        };
+        let Ok(mut config) = config else { continue };
+        config.set_bench(ctx.model, ctx.control_period_s);
+        if let Err(ControlError::InvalidParam {
+            field,
+            value,
+            reason,
+            ..
+        }) = config.validate()
+            && file_key(field) == key
+            && !out.iter().any(|(f, _, _)| *f == field)
+        {
+            out.push((field, value, reason));
+        }
+    }
+    out
+}
+
+/// The file's key of a parameter field (`kp_pa` is written `kp_bar`).
+fn file_key(field: &str) -> &str {
+    RENAMED_FIELDS
+        .iter()
+        .find(|(f, _, _)| *f == field)
+        .map_or(field, |(_, k, _)| k)
+}
+
+/// Reports one out-of-range parameter at its key, in the file's units.
+fn report_invalid(
+    p: &mut Problems<'_>,
+    field: &str,
+    value: f64,
+    reason: &str,
+    table: &Sp<Table>,
+    spans: &Spans,
+    ctx: &BenchContext<'_>,
+) {
+    let (key, scale) = RENAMED_FIELDS
+        .iter()
+        .find(|(f, _, _)| *f == field)
+        .map_or((field, 1.0), |(_, k, s)| (*k, *s));
+    let (name, span) = if let Some((_, v)) = spans.get(key) {
+        (format!("controller.{key}"), Some(v.clone()))
+    } else if let Some((_, v)) = spans.get("estimator") {
+        (
+            format!("controller.estimator.{key}"),
+            find_key(ctx.text, v.clone(), key).or(Some(v.clone())),
+        )
+    } else {
+        (format!("controller.{key}"), sp(table))
+    };
+    p.at(
+        span,
+        format!(
+            "`{name}` = {} is out of range: {reason}",
+            crate::fmt_num(value * scale)
+        ),
+    );
 }
 
 /// The estimator keys (for the README check).

@@ -375,3 +375,16 @@ fn a_scenario_file_over_the_size_limit_is_refused_before_parsing() {
     );
     assert!(chain.contains("larger than the limit"), "{chain}");
 }
+
+#[test]
+fn every_out_of_range_controller_key_is_named_at_once() {
+    let text = V2.replace(
+        "kind = \"paper-fuzzy\"",
+        "kind = \"paper-fuzzy\"\ncutout_speed_mps = -1.0",
+    ) + "[controller.estimator]\nforgetting = 1.5\ninitial_covariance = -1.0\nwheel_notches = 20000\n";
+    let e = parse(&text).err().unwrap();
+    let p = problems(&e);
+    let lines: Vec<usize> = p.iter().map(|(l, _)| *l).collect();
+    assert_eq!(lines, vec![7, 12, 13, 14], "{p:?}");
+    assert!(p[1].1.contains("controller.estimator.forgetting"), "{p:?}");
+}
