@@ -44,4 +44,4 @@ pub use plan::RunPlan;
 pub use runner::{RunControl, RunError, RunOutput, Runner, SimError, StopReason, run};
 pub use scenario::{Problem, Scenario, ScenarioError};
 pub use sink::TraceSink;
-pub use trace::{Channel, Tee, Trace};
+pub use trace::{Channel, Trace};

@@ -363,31 +363,6 @@ impl crate::sink::TraceSink for Trace {
     }
 }
 
-/// Hands every row to two sinks (e.g. a file and the in-memory trace). Both always get the rows:
-/// when one fails (a full disk) the other still keeps them, and the first error is returned.
-#[derive(Debug)]
-pub struct Tee<A, B>(pub A, pub B);
-
-impl<A: crate::sink::TraceSink, B: crate::sink::TraceSink> crate::sink::TraceSink for Tee<A, B> {
-    fn write_rows(&mut self, columns: &[&[f64]]) -> std::io::Result<()> {
-        let a = self.0.write_rows(columns);
-        let b = self.1.write_rows(columns);
-        a.and(b)
-    }
-
-    fn flush(&mut self) -> std::io::Result<()> {
-        let a = self.0.flush();
-        let b = self.1.flush();
-        a.and(b)
-    }
-
-    fn finish(&mut self) -> std::io::Result<()> {
-        let a = self.0.finish();
-        let b = self.1.finish();
-        a.and(b)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -13,7 +13,6 @@ use absbench_control::serde_units::RENAMED_FIELDS;
 use absbench_control::{
     BenchModel, ControlError, ControllerConfig, ControllerKind, ControllerPlan,
     baseline::{BangBangParams, BoschParams, OracleParams, PassThroughParams, PiParams},
-    estimate::ObserverParams,
 };
 use serde::de::DeserializeOwned;
 
@@ -516,13 +515,4 @@ fn report_invalid(
             crate::fmt_num(value * scale)
         ),
     );
-}
-
-/// The estimator keys (for the README check).
-#[must_use]
-pub fn estimator_keys() -> Vec<String> {
-    match toml::Value::try_from(ObserverParams::default()) {
-        Ok(toml::Value::Table(t)) => t.keys().cloned().collect(),
-        _ => Vec::new(),
-    }
 }

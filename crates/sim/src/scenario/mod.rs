@@ -46,7 +46,7 @@ use absbench_plant::{
 };
 
 use bounds::{Bounds, check_num, num_or};
-pub use controller::{controller_keys, estimator_keys};
+pub use controller::controller_keys;
 use error::{LineIndex, Problems};
 pub use error::{Problem, ScenarioError};
 use raw::{RawScenario, Sp};
