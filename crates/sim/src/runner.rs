@@ -7,12 +7,13 @@
 //! if k % N_control == 0 { demand = schedule(t); meas = bench.measure(demand);
 //!                         meas.truth = Some(bench.truth()) only if ctrl.wants_truth();
 //!                         cmd = ctrl.step(&meas, control_period_s, &mut signals); check finiteness }
-//! if k % N_record == 0  { chunk.push(..); if chunk is full { sink.write_rows(chunk); chunk.clear() } }
+//! if k % N_record == 0  { trace.push(..); every CHUNK_ROWS new rows: sink.write_rows(new rows) }
 //! bench.step(cmd)       // stops at standstill (belt speed < stop speed)
 //! ```
 //!
-//! Rows go to a [`TraceSink`] in chunks of [`CHUNK_ROWS`] (a file as the run goes, the in-memory
-//! [`Trace`], or both): the loop itself never allocates, whatever the run's length. Once per
+//! Every row goes into the in-memory [`Trace`] (for the metrics), and each [`CHUNK_ROWS`] new rows
+//! also to a [`TraceSink`] (a file, written as the run goes). With the trace reserved up front
+//! ([`Trace::reserved_for`]) the loop allocates nothing; past that room the trace grows fallibly. Once per
 //! control period the runner also checks the stop flag of [`RunControl`] (SIGINT, SIGTERM) and
 //! reports progress.
 
@@ -140,11 +141,7 @@ pub struct Runner {
     ticks_per_record: u64,
     total_ticks: u64,
     rolling_radius_m: f64,
-    /// Rows per chunk of the current run.
-    chunk_rows: usize,
-    /// Recording mode ([`Runner::run_recording`]): the trace keeps every row and the sink gets
-    /// the rows from `handed` on; otherwise the chunk is cleared after each hand-over.
-    keep_rows: bool,
+    /// Rows of the trace already handed to the sink.
     handed: usize,
 }
 
@@ -209,8 +206,6 @@ impl Runner {
             ticks_per_record: plan.ticks_per_record,
             total_ticks: plan.total_ticks,
             rolling_radius_m: plan.rolling_radius_m,
-            chunk_rows: CHUNK_ROWS,
-            keep_rows: false,
             handed: 0,
         })
     }
@@ -238,31 +233,6 @@ impl Runner {
         self.run_recording(trace, &mut NullSink, &mut RunControl::default())
     }
 
-    /// Runs to the end time or standstill, handing rows to `sink` in chunks of [`CHUNK_ROWS`]
-    /// through `chunk` (a trace with room for [`CHUNK_ROWS`] rows; the loop allocates nothing
-    /// beyond what the sink does with a chunk).
-    ///
-    /// # Errors
-    ///
-    /// [`SimError::NonFinite`], [`SimError::Interrupted`] (the stop flag), or [`SimError::Sink`];
-    /// in every case the rows recorded before have been handed to the sink (and flushed).
-    pub fn run_streaming(
-        &mut self,
-        chunk: &mut Trace,
-        sink: &mut dyn TraceSink,
-        control: &mut RunControl<'_>,
-    ) -> Result<StopReason, SimError> {
-        chunk.clear();
-        // Hand over when the chunk is full (its room, at least one row).
-        self.chunk_rows = chunk.spare_capacity().max(1);
-        self.keep_rows = false;
-        self.handed = 0;
-        let result = self.run_loop(chunk, sink, control);
-        let t_s = self.bench.t_s();
-        let handed = hand_over(chunk, sink, t_s);
-        end_run(result, handed, sink, t_s)
-    }
-
     /// Runs to the end time or standstill, appending every row to `trace` and handing each
     /// [`CHUNK_ROWS`] new rows to `sink` (a file) as they are recorded: one copy of the trace, in
     /// memory, for the metrics, and the file written as the run goes. The trace grows by
@@ -272,16 +242,14 @@ impl Runner {
     ///
     /// # Errors
     ///
-    /// As [`Runner::run_streaming`]; in every case the rows recorded before have been handed to
-    /// the sink (and flushed).
+    /// [`SimError::NonFinite`], [`SimError::Interrupted`] (the stop flag), or [`SimError::Sink`];
+    /// in every case the rows recorded before have been handed to the sink (and flushed).
     pub fn run_recording(
         &mut self,
         trace: &mut Trace,
         sink: &mut dyn TraceSink,
         control: &mut RunControl<'_>,
     ) -> Result<StopReason, SimError> {
-        self.chunk_rows = CHUNK_ROWS;
-        self.keep_rows = true;
         self.handed = trace.len();
         let result = self.run_loop(trace, sink, control);
         let t_s = self.bench.t_s();
@@ -289,7 +257,7 @@ impl Runner {
         end_run(result, handed, sink, t_s)
     }
 
-    /// Recording mode: hands the rows not yet handed over to the sink.
+    /// Hands the rows not yet handed over to the sink.
     fn hand_over_new(
         &mut self,
         trace: &Trace,
@@ -307,7 +275,7 @@ impl Runner {
 
     fn run_loop(
         &mut self,
-        chunk: &mut Trace,
+        trace: &mut Trace,
         sink: &mut dyn TraceSink,
         control: &mut RunControl<'_>,
     ) -> Result<StopReason, SimError> {
@@ -352,12 +320,12 @@ impl Runner {
                     None
                 };
                 if let Some(channel) = bad {
-                    self.record(chunk, sink, &meas, demand_pa, &cmd, &signals)?;
+                    self.record(trace, sink, &meas, demand_pa, &cmd, &signals)?;
                     return Err(SimError::NonFinite { t_s, channel });
                 }
             }
             if k.is_multiple_of(self.ticks_per_record) {
-                self.record(chunk, sink, &meas, demand_pa, &cmd, &signals)?;
+                self.record(trace, sink, &meas, demand_pa, &cmd, &signals)?;
             }
             if self.bench.tick() - start >= self.total_ticks {
                 return Ok(StopReason::EndTime);
@@ -365,7 +333,7 @@ impl Runner {
             let outcome = self.bench.step(cmd.pressure_pa);
             k += 1;
             if matches!(outcome, StepOutcome::NonFinite) {
-                self.record(chunk, sink, &meas, demand_pa, &cmd, &signals)?;
+                self.record(trace, sink, &meas, demand_pa, &cmd, &signals)?;
                 let (t_s, channel) = self
                     .bench
                     .non_finite()
@@ -375,37 +343,34 @@ impl Runner {
                 return Err(SimError::NonFinite { t_s, channel });
             }
             if matches!(outcome, StepOutcome::Stopped) {
-                self.record(chunk, sink, &meas, demand_pa, &cmd, &signals)?;
+                self.record(trace, sink, &meas, demand_pa, &cmd, &signals)?;
                 return Ok(StopReason::Standstill);
             }
         }
     }
 
-    /// Appends one row to the chunk, handing the chunk to the sink when it is full.
+    /// Appends one row to the trace; hands each [`CHUNK_ROWS`] new rows to the sink, and grows the
+    /// trace (fallibly) when its room is used up.
     #[inline(always)]
     fn record(
         &mut self,
-        chunk: &mut Trace,
+        trace: &mut Trace,
         sink: &mut dyn TraceSink,
         meas: &Measurement,
         demand_pa: f64,
         cmd: &BrakeCommand,
         signals: &Signals,
     ) -> Result<(), SimError> {
-        if self.keep_rows {
-            if chunk.len() - self.handed >= self.chunk_rows {
-                self.hand_over_new(chunk, sink, self.bench.t_s())?;
-            }
-            if chunk.spare_capacity() == 0 {
-                let t_s = self.bench.t_s();
-                chunk
-                    .try_grow(self.chunk_rows)
-                    .map_err(|source| SimError::Sink { t_s, source })?;
-            }
-        } else if chunk.len() >= self.chunk_rows {
-            hand_over(chunk, sink, self.bench.t_s())?;
+        if trace.len() - self.handed >= CHUNK_ROWS {
+            self.hand_over_new(trace, sink, self.bench.t_s())?;
         }
-        chunk.push(
+        if trace.spare_capacity() == 0 {
+            let t_s = self.bench.t_s();
+            trace
+                .try_grow(CHUNK_ROWS)
+                .map_err(|source| SimError::Sink { t_s, source })?;
+        }
+        trace.push(
             &row(self.bench.state(), self.rolling_radius_m),
             meas,
             demand_pa,
@@ -445,17 +410,6 @@ fn end_run(
         (Err(e), _) | (Ok(_), Err(e)) => Err(e),
         (Ok(stop), Ok(())) => Ok(stop),
     }
-}
-
-/// Hands the chunk's rows to the sink and empties it (keeping its room).
-fn hand_over(chunk: &mut Trace, sink: &mut dyn TraceSink, t_s: f64) -> Result<(), SimError> {
-    if chunk.is_empty() {
-        return Ok(());
-    }
-    let columns = chunk.columns();
-    let result = sink.write_rows(&columns);
-    chunk.clear();
-    result.map_err(|source| SimError::Sink { t_s, source })
 }
 
 /// Builds and runs a scenario with its own controller.

@@ -149,7 +149,7 @@ pub(crate) fn fault_kinds(bits: u32) -> Vec<&'static str> {
 }
 
 /// The run's own warnings: no standstill, a poor speed estimate, controller faults.
-fn run_warnings(scenario: &Scenario, trace: &Trace, summary: &Summary) -> Vec<String> {
+fn run_warnings(trace: &Trace, summary: &Summary) -> Vec<String> {
     let mut w = Vec::new();
     if !summary.stopped {
         w.push(format!(
@@ -197,7 +197,6 @@ fn run_warnings(scenario: &Scenario, trace: &Trace, summary: &Summary) -> Vec<St
             fault_kinds(bits).join(", ")
         ));
     }
-    let _ = scenario;
     w
 }
 
@@ -293,8 +292,7 @@ fn simulate_with(
         scenario.controller_kind().name(),
     );
     if !o.trace.is_empty() {
-        o.warnings
-            .extend(run_warnings(scenario, &o.trace, &o.summary));
+        o.warnings.extend(run_warnings(&o.trace, &o.summary));
     }
     if let Some(dir) = dir
         && let Err(e) = write_summary(dir, &o)

@@ -5,7 +5,7 @@ use std::fs;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use crate::util::{absbench, run};
+use crate::util::{absbench, run, write};
 
 const SCENARIO: &str = r#"schema_version = 2
 name = "robust"
@@ -17,12 +17,6 @@ kind = "paper-fuzzy"
 from_s = 0.0
 road = "wet-asphalt"
 "#;
-
-fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
-    let p = dir.join(name);
-    fs::write(&p, text).unwrap();
-    p
-}
 
 /// `absbench run --no-plots SCENARIO --out OUT` plus `extra` options.
 fn run_to(scen: &Path, out: &Path, extra: &[&str]) -> (std::process::Output, String, String) {

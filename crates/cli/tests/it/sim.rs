@@ -1,9 +1,8 @@
 //! Tests of `absbench run | compare | paper`.
 
 use std::fs;
-use std::path::Path;
 
-use crate::util::{absbench, repo_root, run};
+use crate::util::{absbench, repo_root, run, write};
 
 const MINIMAL: &str = r#"name = "wet-to-ice"
 initial_speed_mps = 27.2
@@ -17,12 +16,6 @@ road = "wet-asphalt"
 from_s = 2.5
 road = "ice"
 "#;
-
-fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
-    let p = dir.join(name);
-    fs::write(&p, text).unwrap();
-    p
-}
 
 #[test]
 fn run_writes_trace_summary_and_plots() {

@@ -14,7 +14,6 @@ use absbench_control::{
     BenchModel, ControlError, ControllerConfig, ControllerKind, ControllerPlan,
     baseline::{BangBangParams, BoschParams, OracleParams, PassThroughParams, PiParams},
 };
-use serde::de::DeserializeOwned;
 
 use super::error::Problems;
 use super::raw::Sp;
@@ -57,12 +56,18 @@ pub(crate) struct BenchContext<'a> {
     pub text: &'a str,
 }
 
-/// The default configuration of `kind` on a bench.
-pub(crate) fn default_config(kind: ControllerKind, ctx: &BenchContext<'_>) -> ControllerConfig {
+/// The default configuration of `kind` on a bench: its model, the control period and the disc's
+/// notch count (the estimator knows the disc it reads).
+pub(crate) fn default_config(
+    kind: ControllerKind,
+    model: BenchModel,
+    control_period_s: f64,
+    wheel_notches: u32,
+) -> ControllerConfig {
     let mut c = ControllerConfig::default_for(kind);
-    c.set_bench(ctx.model, ctx.control_period_s);
+    c.set_bench(model, control_period_s);
     if let Some(e) = c.estimator_mut() {
-        e.wheel_notches = ctx.wheel_notches;
+        e.wheel_notches = wheel_notches;
     }
     c
 }
@@ -109,7 +114,12 @@ pub(crate) fn config(
 ) -> Option<ControllerPlan> {
     let Some(table) = raw else {
         // No `[controller]`: the paper's controller (documented in the README).
-        let c = default_config(ControllerKind::PaperFuzzy, ctx);
+        let c = default_config(
+            ControllerKind::PaperFuzzy,
+            ctx.model,
+            ctx.control_period_s,
+            ctx.wheel_notches,
+        );
         return plan(p, c, None, ctx);
     };
     let kind = read_kind(p, table)?;
@@ -185,7 +195,7 @@ pub(crate) fn config(
             return None;
         }
     }
-    let mut config = deserialize_kind(p, kind, &rest, &spans, ctx)?;
+    let mut config = de(p, kind, &rest, &spans, ctx)?;
     let given_notches = rest
         .get("estimator")
         .and_then(toml::Value::as_table)
@@ -234,26 +244,19 @@ fn read_kind(p: &mut Problems<'_>, table: &Sp<Table>) -> Option<ControllerKind> 
 
 type Spans = BTreeMap<String, (Range<usize>, Range<usize>)>;
 
-fn deserialize_kind(
-    p: &mut Problems<'_>,
+/// Deserializes a `[controller]` table (without `kind`) into `kind`'s parameters.
+fn config_of(
     kind: ControllerKind,
-    rest: &toml::Table,
-    spans: &Spans,
-    ctx: &BenchContext<'_>,
-) -> Option<ControllerConfig> {
-    Some(match kind {
-        ControllerKind::None => {
-            ControllerConfig::None(de::<PassThroughParams>(p, rest, spans, ctx)?)
-        }
-        ControllerKind::PaperFuzzy => ControllerConfig::PaperFuzzy(de(p, rest, spans, ctx)?),
-        ControllerKind::BangBang => {
-            ControllerConfig::BangBang(de::<BangBangParams>(p, rest, spans, ctx)?)
-        }
-        ControllerKind::Pi => ControllerConfig::Pi(de::<PiParams>(p, rest, spans, ctx)?),
-        ControllerKind::Bosch => ControllerConfig::Bosch(de::<BoschParams>(p, rest, spans, ctx)?),
-        ControllerKind::Oracle => {
-            ControllerConfig::Oracle(de::<OracleParams>(p, rest, spans, ctx)?)
-        }
+    table: toml::Table,
+) -> Result<ControllerConfig, toml::de::Error> {
+    let v = toml::Value::Table(table);
+    Ok(match kind {
+        ControllerKind::None => ControllerConfig::None(v.try_into::<PassThroughParams>()?),
+        ControllerKind::PaperFuzzy => ControllerConfig::PaperFuzzy(v.try_into()?),
+        ControllerKind::BangBang => ControllerConfig::BangBang(v.try_into::<BangBangParams>()?),
+        ControllerKind::Pi => ControllerConfig::Pi(v.try_into::<PiParams>()?),
+        ControllerKind::Bosch => ControllerConfig::Bosch(v.try_into::<BoschParams>()?),
+        ControllerKind::Oracle => ControllerConfig::Oracle(v.try_into::<OracleParams>()?),
     })
 }
 
@@ -263,13 +266,14 @@ fn message(e: &toml::de::Error) -> String {
 
 /// Deserializes `rest` into `T`; on failure finds the key (or the nested key) that fails on its
 /// own and reports the error there.
-fn de<T: DeserializeOwned>(
+fn de(
     p: &mut Problems<'_>,
+    kind: ControllerKind,
     rest: &toml::Table,
     spans: &Spans,
     ctx: &BenchContext<'_>,
-) -> Option<T> {
-    let whole = toml::Value::Table(rest.clone()).try_into::<T>();
+) -> Option<ControllerConfig> {
+    let whole = config_of(kind, rest.clone());
     let err = match whole {
         Ok(v) => return Some(v),
         Err(e) => e,
@@ -277,7 +281,7 @@ fn de<T: DeserializeOwned>(
     let mut found = false;
     for (k, v) in rest {
         let single = toml::Table::from_iter([(k.clone(), v.clone())]);
-        let Err(e) = toml::Value::Table(single).try_into::<T>() else {
+        let Err(e) = config_of(kind, single) else {
             continue;
         };
         let (key_span, value_span) = spans.get(k).cloned().unwrap_or_default();
@@ -288,7 +292,7 @@ fn de<T: DeserializeOwned>(
                     k.clone(),
                     toml::Value::Table(toml::Table::from_iter([(ik.clone(), iv.clone())])),
                 )]);
-                if let Err(ie) = toml::Value::Table(nested).try_into::<T>() {
+                if let Err(ie) = config_of(kind, nested) {
                     let span =
                         find_key(ctx.text, value_span.clone(), ik).or(Some(key_span.clone()));
                     p.at(span, format!("`controller.{k}.{ik}`: {}", message(&ie)));
@@ -450,16 +454,9 @@ fn alone_invalid(
     }
     let mut out: Vec<(&'static str, f64, &'static str)> = Vec::new();
     for (key, single) in singles {
-        let value = toml::Value::Table(single);
-        let config = match kind {
-            ControllerKind::None => value.try_into().map(ControllerConfig::None),
-            ControllerKind::PaperFuzzy => value.try_into().map(ControllerConfig::PaperFuzzy),
-            ControllerKind::BangBang => value.try_into().map(ControllerConfig::BangBang),
-            ControllerKind::Pi => value.try_into().map(ControllerConfig::Pi),
-            ControllerKind::Bosch => value.try_into().map(ControllerConfig::Bosch),
-            ControllerKind::Oracle => value.try_into().map(ControllerConfig::Oracle),
+        let Ok(mut config) = config_of(kind, single) else {
+            continue;
         };
-        let Ok(mut config) = config else { continue };
         config.set_bench(ctx.model, ctx.control_period_s);
         if let Err(ControlError::InvalidParam {
             field,

@@ -274,11 +274,12 @@ impl Scenario {
     pub fn with_controller(&self, kind: ControllerKind) -> Scenario {
         let mut s = self.clone();
         if s.controller_kind() != kind {
-            let mut c = ControllerConfig::default_for(kind);
-            c.set_bench(bench_model(&s.bench), s.control_period_s);
-            if let Some(e) = c.estimator_mut() {
-                e.wheel_notches = s.sensors.wheel_notches;
-            }
+            let c = controller::default_config(
+                kind,
+                bench_model(&s.bench),
+                s.control_period_s,
+                s.sensors.wheel_notches,
+            );
             // The shipped `.fis` files parse and every default validates (a unit test checks it).
             if let Ok(plan) = ControllerPlan::new(c) {
                 s.road_classes = crate::metrics::road_classes_for(&plan)

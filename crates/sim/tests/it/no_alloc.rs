@@ -13,7 +13,6 @@ fn the_counting_allocator_is_installed() {
     assert_eq!(n, 1);
 }
 
-use absbench_sim::runner::CHUNK_ROWS;
 use absbench_sim::{RunControl, RunPlan, Runner, Trace};
 
 use crate::util::parse;
@@ -30,11 +29,8 @@ fn closed_loop_run_does_not_allocate() {
         let s = parse(&text).unwrap();
         let mut runner = Runner::new(&RunPlan::new(&s).unwrap()).unwrap();
         let mut trace = Trace::with_capacity(runner.trace_capacity());
-        let mut chunk = Trace::with_capacity(CHUNK_ROWS);
         let n = allocations_during(|| {
-            runner
-                .run_streaming(&mut chunk, &mut trace, &mut RunControl::default())
-                .unwrap();
+            runner.run_into(&mut trace).unwrap();
         });
         assert!(trace.len() > 1000, "{kind}: {}", trace.len());
         // Recording straight into a reserved trace, as the CLI does, with a sink for the file.
