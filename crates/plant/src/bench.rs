@@ -1,9 +1,11 @@
 //! The bench itself: wheel on a flat belt (paper eq. 2–3), brake, surface, schedules and sensors.
 
+use crate::amplifier::ValveAmplifier;
 use crate::brake::{Actuator, BrakeModel};
 use crate::error::PlantError;
 use crate::friction::Road;
 use crate::limits::bounds;
+use crate::movement::{MovementActuators, MovementParams, Setpoints};
 use crate::params::{BenchParams, Integrator};
 use crate::schedule::Schedule;
 use crate::sensors::{SensorParams, Sensors};
@@ -28,11 +30,16 @@ pub(crate) fn at_least_zero(x: f64) -> f64 {
     if x < 0.0 { 0.0 } else { x }
 }
 
-/// Everything needed to build a [`Bench`]: parameters, brake, surface, Table I schedules, sensors.
+/// Everything needed to build a [`Bench`]: parameters, brake and its amplifier card, surface, the
+/// pad-friction schedule, the movement actuators and where they start, sensors.
 ///
-/// `Default`: the nominal parameters ([`absbench_core::nominal`]), hydraulic brake, dry asphalt
-/// (Burckhardt), constant 3200 N load,
-/// pad factor 1, realistic sensors, initial belt speed 27.2 m/s.
+/// The vertical load, camber, slip angle and lateral position are the movement actuators'
+/// ([`crate::movement`]): the test program sets their setpoints ([`Bench::set_setpoints`]); they
+/// start at `initial_setpoints`.
+///
+/// `Default`: the nominal parameters ([`absbench_core::nominal`]), hydraulic brake, 0–10 V
+/// amplifier, dry asphalt (Burckhardt), straight-line braking at 3200 N, pad factor 1, realistic
+/// sensors, initial belt speed 27.2 m/s.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchConfig {
     /// Physical parameters.
@@ -41,8 +48,12 @@ pub struct BenchConfig {
     pub brake: BrakeModel,
     /// The belt surface over the run.
     pub surface: SurfaceSchedule,
-    /// Vertical load Fz over time, N (Table I).
-    pub normal_load: Schedule,
+    /// The valve amplifier's voltage–pressure map.
+    pub amplifier: ValveAmplifier,
+    /// The movement actuators' lags.
+    pub movement: MovementParams,
+    /// Where the movement actuators start (positions and setpoints at t = 0).
+    pub initial_setpoints: Setpoints,
     /// Brake-pad friction factor over time, multiplying KB (dimensionless, nominal 1; Table I's
     /// "variation in the adhesion of brake pads").
     pub pad_friction: Schedule,
@@ -64,7 +75,8 @@ impl Default for BenchConfig {
 }
 
 impl BenchConfig {
-    /// A configuration with the given parameters and surface: hydraulic brake, constant load
+    /// A configuration with the given parameters and surface: hydraulic brake, the default
+    /// amplifier for `params.max_pressure_pa`, straight-line braking at the load
     /// `params.normal_load_n`, pad factor 1, realistic sensors, v0 = 27.2 m/s.
     #[must_use]
     pub fn new(params: BenchParams, surface: SurfaceSchedule) -> Self {
@@ -72,7 +84,9 @@ impl BenchConfig {
             params,
             brake: BrakeModel::default(),
             surface,
-            normal_load: Schedule::constant(params.normal_load_n),
+            amplifier: ValveAmplifier::for_max_pressure(params.max_pressure_pa),
+            movement: MovementParams::default(),
+            initial_setpoints: Setpoints::straight(params.normal_load_n),
             pad_friction: Schedule::constant(1.0),
             sensors: SensorParams::default(),
             initial_speed_mps: nominal::INITIAL_SPEED_MPS,
@@ -85,10 +99,11 @@ impl BenchConfig {
     ///
     /// [`PlantError::InvalidParam`] or [`PlantError::OutOfRange`] naming the field, the value and the
     /// range, from [`BenchParams::validate`], [`crate::HydraulicParams::validate_for_step`],
-    /// [`SensorParams::validate`], [`SurfaceSchedule::validate`] (curve coefficients and µ ≤ 3), the
-    /// load schedule (within `params.limits.normal_load_n`, default [0, 10 000] N), the pad-friction
-    /// schedule (in [0, 10]) and the initial speed (within the belt speed range
-    /// `[0, params.limits.max_belt_speed_mps]`, default 200 km/h).
+    /// [`SensorParams::validate`], [`SurfaceSchedule::validate`] (curve coefficients and µ ≤ 3),
+    /// [`ValveAmplifier::validate`], [`MovementParams::validate`], the initial setpoints (within
+    /// the ranges of `params.limits`: load default [0, 10 000] N, camber ±8°, slip angle ±15°,
+    /// lateral ±0.1 m), the pad-friction schedule (in [0, 10]) and the initial speed (within the
+    /// belt speed range `[0, params.limits.max_belt_speed_mps]`, default 200 km/h).
     pub fn validate(&self) -> Result<(), PlantError> {
         self.params.validate()?;
         if let BrakeModel::Hydraulic(h) = &self.brake {
@@ -96,10 +111,11 @@ impl BenchConfig {
         }
         self.sensors.validate()?;
         self.surface.validate()?;
+        self.amplifier.validate()?;
+        self.movement.validate()?;
         let limits = &self.params.limits;
-        let load = limits.normal_load_n;
-        self.normal_load
-            .validate_range("normal_load_n", load.min, load.max)?;
+        self.initial_setpoints
+            .validate("initial_setpoints.", limits)?;
         self.pad_friction.validate_range(
             "pad_friction",
             bounds::PAD_FRICTION.min,
@@ -181,8 +197,18 @@ pub struct BenchState {
     pub tire_force_n: f64,
     /// Belt deceleration Fx·RT²/IB, m/s².
     pub belt_decel_mps2: f64,
-    /// Vertical load Fz, N.
+    /// Vertical load Fz, N (the vertical actuator's position: `movement.normal_load_n`).
     pub normal_load_n: f64,
+    /// Lateral tire force Fy, N, in the wheel's frame (ISO sign: positive to the wheel's left).
+    pub lateral_force_n: f64,
+    /// Self-aligning moment Mz, N·m (0 where the tire model gives none).
+    pub aligning_moment_nm: f64,
+    /// Side-force coefficient µy = Fy/Fz (dimensionless).
+    pub mu_y: f64,
+    /// The movement actuators' positions (camber, slip angle, load, lateral position).
+    pub movement: Setpoints,
+    /// The movement actuators' setpoints (as commanded, clamped to the bench's ranges).
+    pub movement_setpoints: Setpoints,
     /// Pad friction factor (dimensionless).
     pub pad_friction: f64,
     /// Index of the surface segment under the wheel.
@@ -208,13 +234,14 @@ pub struct BenchState {
 pub struct Bench {
     cfg: BenchConfig,
     actuator: Actuator,
+    movers: MovementActuators,
     sensors: Sensors,
     state: BenchState,
     mu_slope: f64,
     tick: u64,
     belt_gain_m_per_kg: f64,
-    /// Whether load, pad friction or surface change over the run (otherwise their values are set
-    /// once at construction and the step skips their look-ups).
+    /// Whether pad friction or surface change over the run (otherwise their values are set once at
+    /// construction and the step skips their look-ups).
     time_varying: bool,
     /// The first quantity that went non-finite (sticky; `None` while everything is finite).
     non_finite: Option<NonFinite>,
@@ -245,8 +272,15 @@ impl Bench {
         let omega0 = v0 / p.rolling_radius_m;
         let actuator = Actuator::new(&config.brake, p.max_pressure_pa, p.dt_s);
         let sensors = Sensors::new(config.sensors, omega0);
+        let movers = MovementActuators::new(
+            &config.movement,
+            &p.limits,
+            config.initial_setpoints,
+            p.dt_s,
+        );
         let mut bench = Bench {
             actuator,
+            movers,
             sensors,
             state: BenchState {
                 belt_speed_mps: v0,
@@ -256,12 +290,12 @@ impl Bench {
             mu_slope: 0.0,
             tick: 0,
             belt_gain_m_per_kg: p.drum_radius_m * p.drum_radius_m / p.belt_inertia_kg_m2,
-            time_varying: !(config.normal_load.is_constant()
-                && config.pad_friction.is_constant()
+            time_varying: !(config.pad_friction.is_constant()
                 && config.surface.segments().len() == 1),
             non_finite: None,
             cfg: config,
         };
+        bench.update_movement();
         bench.update_inputs(0.0);
         bench.update_derived(0.0);
         bench.check_finite();
@@ -292,6 +326,31 @@ impl Bench {
         self.tick as f64 * self.cfg.params.dt_s
     }
 
+    /// The valve amplifier's voltage–pressure map.
+    #[must_use]
+    pub fn amplifier(&self) -> &ValveAmplifier {
+        &self.cfg.amplifier
+    }
+
+    /// Sets the movement actuators' setpoints (clamped to the bench's ranges; a non-finite one
+    /// holds that actuator). They take effect from the next [`Bench::step`]. No allocation.
+    pub fn set_setpoints(&mut self, setpoints: &Setpoints) {
+        self.movers.set(setpoints);
+        self.state.movement_setpoints = self.movers.setpoints();
+    }
+
+    /// Holds every movement actuator where it is.
+    pub fn hold_movements(&mut self) {
+        self.movers.hold();
+        self.state.movement_setpoints = self.movers.setpoints();
+    }
+
+    /// The movement actuators' positions, as the bench's position sensors read them (exact).
+    #[must_use]
+    pub fn movement_positions(&self) -> Setpoints {
+        self.movers.positions()
+    }
+
     /// The true state (for traces and metrics).
     #[must_use]
     pub fn state(&self) -> &BenchState {
@@ -314,15 +373,17 @@ impl Bench {
         v <= self.cfg.params.stop_speed_mps || v <= STANDSTILL_MPS
     }
 
-    /// What a controller may see now: the sensors' readings, with `truth: None`. Draws the pressure
-    /// and belt-speed noise from the seeded stream. No allocation.
-    pub fn measure(&mut self, driver_demand_pa: f64) -> Measurement {
+    /// What a controller may see now: the sensors' readings, with `truth: None`. The pressure and
+    /// belt-speed noise is a function of the seed and the plant tick (counter-based), so reading
+    /// the sensors once per control period or at 1 kHz gives the same value at the same tick. No
+    /// allocation.
+    pub fn measure(&self, driver_demand_pa: f64) -> Measurement {
         let t_s = self.t_s();
         let s = &self.state;
         let wheel = self.sensors.wheel_speed(t_s, s.wheel_omega_rad_s);
         let (caliper, belt) = (s.caliper_pressure_pa, s.belt_speed_mps);
-        let brake_pressure_pa = self.sensors.pressure(caliper);
-        let belt_speed_mps = self.sensors.belt_speed(belt);
+        let brake_pressure_pa = self.sensors.pressure(caliper, self.tick);
+        let belt_speed_mps = self.sensors.belt_speed(belt, self.tick);
         Measurement {
             t_s,
             wheel_omega_rad_s: wheel,
@@ -374,6 +435,10 @@ impl Bench {
         let t0 = self.tick as f64 * dt;
         self.sensors.on_step(t0, dt, angle0, angle1);
         self.tick += 1;
+        if !self.movers.settled() {
+            self.movers.step();
+            self.update_movement();
+        }
         let st = &mut self.state;
         st.belt_distance_m += 0.5 * dt * (v0 + v1);
         st.belt_speed_mps = v1;
@@ -458,10 +523,17 @@ impl Bench {
         st.brake_torque_nm = p.brake_gain_nm_per_pa * st.pad_friction * st.caliper_pressure_pa;
     }
 
-    /// Looks up the Table I inputs at `t_s`: load, pad friction, surface segment and its peak.
+    /// Copies the movement actuators' positions and setpoints into the state.
+    fn update_movement(&mut self) {
+        let st = &mut self.state;
+        st.movement = self.movers.positions();
+        st.movement_setpoints = self.movers.setpoints();
+        st.normal_load_n = st.movement.normal_load_n;
+    }
+
+    /// Looks up the Table I inputs at `t_s`: pad friction, surface segment and its peak.
     fn update_inputs(&mut self, t_s: f64) {
         let st = &mut self.state;
-        st.normal_load_n = self.cfg.normal_load.at(t_s);
         st.pad_friction = self.cfg.pad_friction.at(t_s);
         let at = self.cfg.surface.locate(t_s, st.belt_distance_m);
         st.segment = at.index;

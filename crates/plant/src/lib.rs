@@ -36,23 +36,29 @@
 //! # Ok::<(), absbench_plant::PlantError>(())
 //! ```
 
+pub mod amplifier;
 pub mod bench;
 pub mod brake;
 pub mod error;
 pub mod fmt;
 pub mod friction;
 pub mod limits;
+pub mod movement;
 pub mod params;
 pub mod schedule;
 pub mod sensors;
 pub mod surface;
 
+pub use amplifier::ValveAmplifier;
 pub use bench::{Bench, BenchConfig, BenchState, NonFinite, STANDSTILL_MPS, StepOutcome};
 pub use brake::{BrakeModel, HydraulicParams};
 pub use error::PlantError;
 pub use fmt::{FmtNum, fmt_num};
 pub use friction::{FrictionCurve, MAX_MU, Road, TabulatedCurve};
 pub use limits::{BenchLimits, LimitError, Range};
+pub use movement::{
+    MovementActuators, MovementAxis, MovementParams, MovementProgram, MovementSchedule, Setpoints,
+};
 pub use params::{BenchParams, Integrator};
 pub use schedule::{Interpolation, MAX_SCHEDULE_POINTS, Schedule};
 pub use sensors::SensorParams;

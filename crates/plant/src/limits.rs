@@ -96,12 +96,14 @@ pub struct LimitError {
 /// | vertical load Fz | 0 … 10 kN | design choice: a passenger-car tire bench (nominal 3.2 kN) |
 /// | caliper pressure | 0 … 200 bar | design choice: rating of a passenger-car brake circuit (nominal maximum 100 bar) |
 /// | plant time step | 1e-6 … 1e-2 s | below 1 µs a 10-s run takes 10⁷ steps and gains nothing; above 10 ms the step exceeds the control period |
-/// | camber | ±8° | design choice: passenger-car tire-bench range (not yet in the model) |
-/// | slip angle | ±15° | design choice: passenger-car tire-bench range (not yet in the model) |
-/// | lateral belt position | ±0.1 m | design choice: ±100 mm of lateral travel (not yet in the model) |
+/// | camber | ±8°, at most 20°/s | design choice: passenger-car tire-bench range |
+/// | slip angle | ±15°, at most 40°/s | design choice: passenger-car tire-bench range |
+/// | vertical load rate | at most 50 kN/s | design choice: a hydraulic load servo |
+/// | lateral belt position | ±0.1 m, at most 0.2 m/s | design choice: ±100 mm of lateral travel |
 ///
-/// The movement actuators (camber, slip angle, lateral position) are not part of the longitudinal
-/// model yet; their ranges are here so that scenarios and the supervisor can check them already.
+/// The movement actuators ([`crate::movement`]) clamp their setpoints to these ranges and move no
+/// faster than these rates; the scenario validation and the main application's supervisor refuse
+/// a test program that asks for more.
 ///
 /// ```
 /// use absbench_plant::BenchLimits;
@@ -129,6 +131,14 @@ pub struct BenchLimits {
     pub slip_angle_rad: Range,
     /// Lateral position of the wheel on the belt (0 = centre line), m. Default ±0.1.
     pub lateral_position_m: Range,
+    /// Fastest camber movement, rad/s. Default 20°/s.
+    pub camber_rate_rad_per_s: f64,
+    /// Fastest slip-angle movement, rad/s. Default 40°/s.
+    pub slip_angle_rate_rad_per_s: f64,
+    /// Fastest vertical-load change, N/s. Default 50 000 N/s.
+    pub normal_load_rate_n_per_s: f64,
+    /// Fastest lateral belt movement, m/s. Default 0.2 m/s.
+    pub lateral_rate_m_per_s: f64,
 }
 
 impl Default for BenchLimits {
@@ -143,6 +153,10 @@ impl Default for BenchLimits {
             camber_rad: Range::new(-camber, camber),
             slip_angle_rad: Range::new(-slip_angle, slip_angle),
             lateral_position_m: Range::new(-0.1, 0.1),
+            camber_rate_rad_per_s: 20.0_f64.to_radians(),
+            slip_angle_rate_rad_per_s: 40.0_f64.to_radians(),
+            normal_load_rate_n_per_s: 50_000.0,
+            lateral_rate_m_per_s: 0.2,
         }
     }
 }
@@ -260,6 +274,20 @@ impl BenchLimits {
                 f64::NEG_INFINITY,
             ),
         ];
+        for (name, rate) in [
+            ("camber_rate_rad_per_s", self.camber_rate_rad_per_s),
+            ("slip_angle_rate_rad_per_s", self.slip_angle_rate_rad_per_s),
+            ("normal_load_rate_n_per_s", self.normal_load_rate_n_per_s),
+            ("lateral_rate_m_per_s", self.lateral_rate_m_per_s),
+        ] {
+            if !(rate.is_finite() && rate > 0.0) {
+                return Err(PlantError::param(
+                    format!("limits.{name}"),
+                    rate,
+                    "must be finite and > 0",
+                ));
+            }
+        }
         for (name, r, lowest) in ranges {
             if !r.is_well_formed() {
                 let (end, value) = if r.min.is_finite() && !r.max.is_finite() {

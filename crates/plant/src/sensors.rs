@@ -118,6 +118,44 @@ impl Noise {
     }
 }
 
+/// The noisy channels read at a plant tick.
+#[derive(Debug, Clone, Copy)]
+enum Channel {
+    Pressure = 1,
+    BeltSpeed = 2,
+}
+
+/// SplitMix64's finaliser: a bijective mix of 64 bits (Steele, Lea & Flood, "Fast splittable
+/// pseudorandom number generators", OOPSLA 2014).
+#[inline]
+fn mix64(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// A uniform sample in [0, 1) from 64 random bits (the top 53).
+#[inline]
+fn unit(bits: u64) -> f64 {
+    (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// A standard normal sample that is a pure function of (seed, tick, channel): counter-based noise,
+/// so a sensor read at the same plant tick gives the same value however often it is read (once per
+/// control period offline, at 1 kHz by a bench that streams its sensors). Box–Muller on two
+/// uniforms from SplitMix64 of the counter.
+#[inline]
+fn tick_normal(seed: u64, tick: u64, channel: Channel) -> f64 {
+    let key =
+        mix64(seed ^ 0x9e37_79b9_7f4a_7c15) ^ tick.wrapping_mul(4).wrapping_add(channel as u64);
+    let h1 = mix64(key);
+    let h2 = mix64(h1 ^ 0x6a09_e667_f3bc_c909);
+    // u1 in (0, 1] so that ln(u1) is finite.
+    let u1 = 1.0 - unit(h1);
+    let u2 = unit(h2);
+    (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
+}
+
 /// The sensors' state.
 #[derive(Debug, Clone)]
 pub(crate) struct Sensors {
@@ -196,14 +234,14 @@ impl Sensors {
         }
     }
 
-    /// The line-pressure reading: true pressure + offset + Gaussian noise, clipped at 0 (the sensor's
-    /// output saturates there; a NaN stays NaN); exact in ideal mode.
-    pub(crate) fn pressure(&mut self, true_pa: f64) -> f64 {
+    /// The line-pressure reading at plant tick `tick`: true pressure + offset + Gaussian noise,
+    /// clipped at 0 (the sensor's output saturates there; a NaN stays NaN); exact in ideal mode.
+    pub(crate) fn pressure(&self, true_pa: f64, tick: u64) -> f64 {
         if self.p.ideal {
             return true_pa;
         }
         let z = if self.p.pressure_noise_pa > 0.0 {
-            self.noise.normal()
+            tick_normal(self.p.seed, tick, Channel::Pressure)
         } else {
             0.0
         };
@@ -212,14 +250,14 @@ impl Sensors {
         )
     }
 
-    /// The belt-speed ("real" speed) reading: true speed + Gaussian noise, clipped at 0 (a NaN stays
-    /// NaN); exact in ideal mode.
-    pub(crate) fn belt_speed(&mut self, true_mps: f64) -> f64 {
+    /// The belt-speed ("real" speed) reading at plant tick `tick`: true speed + Gaussian noise,
+    /// clipped at 0 (a NaN stays NaN); exact in ideal mode.
+    pub(crate) fn belt_speed(&self, true_mps: f64, tick: u64) -> f64 {
         if self.p.ideal {
             return true_mps;
         }
         let z = if self.p.belt_speed_noise_mps > 0.0 {
-            self.noise.normal()
+            tick_normal(self.p.seed, tick, Channel::BeltSpeed)
         } else {
             0.0
         };
@@ -291,20 +329,46 @@ mod tests {
     }
 
     #[test]
+    fn tick_noise_has_unit_moments_and_depends_on_seed_and_channel() {
+        let n = 200_000u64;
+        let (mut sum, mut sq) = (0.0, 0.0);
+        for k in 0..n {
+            let z = tick_normal(7, k, Channel::BeltSpeed);
+            sum += z;
+            sq += z * z;
+        }
+        let mean = sum / n as f64;
+        let var = sq / n as f64 - mean * mean;
+        assert!(mean.abs() < 0.01, "{mean}");
+        assert!((var - 1.0).abs() < 0.02, "{var}");
+        assert_ne!(
+            tick_normal(7, 5, Channel::Pressure),
+            tick_normal(7, 5, Channel::BeltSpeed)
+        );
+        assert_ne!(
+            tick_normal(7, 5, Channel::Pressure),
+            tick_normal(8, 5, Channel::Pressure)
+        );
+    }
+
+    #[test]
     fn pressure_sensor_offset_and_noise() {
         let p = SensorParams {
             pressure_noise_pa: 0.0,
             ..SensorParams::default()
         };
-        let mut s = Sensors::new(p, 0.0);
-        assert_eq!(s.pressure(1e6), 1e6 + 5e3);
-        let mut s = Sensors::new(SensorParams::default(), 0.0);
+        let s = Sensors::new(p, 0.0);
+        assert_eq!(s.pressure(1e6, 0), 1e6 + 5e3);
+        let s = Sensors::new(SensorParams::default(), 0.0);
         let k = 20_000;
-        let mean = (0..k).map(|_| s.pressure(5e6)).sum::<f64>() / k as f64;
+        let mean = (0..k).map(|i| s.pressure(5e6, i)).sum::<f64>() / k as f64;
         assert!((mean - 5.005e6).abs() < 1e3, "{mean}");
-        let mut ideal = Sensors::new(SensorParams::ideal(), 0.0);
-        assert_eq!(ideal.pressure(1.25e6), 1.25e6);
-        assert_eq!(ideal.belt_speed(3.5), 3.5);
+        // Counter-based: the same tick reads the same noise, every time.
+        assert_eq!(s.pressure(5e6, 77).to_bits(), s.pressure(5e6, 77).to_bits());
+        assert_ne!(s.pressure(5e6, 77), s.pressure(5e6, 78));
+        let ideal = Sensors::new(SensorParams::ideal(), 0.0);
+        assert_eq!(ideal.pressure(1.25e6, 3), 1.25e6);
+        assert_eq!(ideal.belt_speed(3.5, 3), 3.5);
         assert_eq!(ideal.wheel_speed(9.0, 42.0), 42.0);
     }
 

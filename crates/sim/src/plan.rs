@@ -1,7 +1,7 @@
 //! The run plan: a validated scenario turned into what a runner needs, with the run's sizes fixed.
 
 use absbench_control::ControllerPlan;
-use absbench_plant::{BenchConfig, Schedule};
+use absbench_plant::{BenchConfig, MovementProgram, Schedule};
 
 use crate::runner::SimError;
 use crate::scenario::Scenario;
@@ -17,6 +17,9 @@ pub struct RunPlan {
     pub controller: ControllerPlan,
     /// The driver's pressure demand, Pa.
     pub demand: Schedule,
+    /// The test program's movements (camber, slip angle, vertical load, lateral position): the
+    /// actuators' setpoints, set at each control instant.
+    pub movements: MovementProgram,
     /// Control period, s.
     pub control_period_s: f64,
     /// Plant steps per control period.
@@ -41,6 +44,7 @@ impl RunPlan {
             bench: scenario.bench_config()?,
             controller: scenario.controller.clone(),
             demand: scenario.demand.clone(),
+            movements: scenario.movement_program(),
             control_period_s: scenario.control_period_s,
             ticks_per_control: scenario.ticks_per_control(),
             ticks_per_record: scenario.ticks_per_record(),

@@ -4,11 +4,13 @@
 //! Per plant tick `k` (integer ticks, `t_s = k · dt_s`, never accumulated):
 //!
 //! ```text
-//! if k % N_control == 0 { demand = schedule(t); meas = bench.measure(demand);
+//! if k % N_control == 0 { demand = schedule(t); bench.set_setpoints(movements(t, distance));
+//!                         meas = bench.measure(demand);
 //!                         meas.truth = Some(bench.truth()) only if ctrl.wants_truth();
-//!                         cmd = ctrl.step(&meas, control_period_s, &mut signals); check finiteness }
+//!                         cmd = ctrl.step(&meas, control_period_s, &mut signals); check finiteness;
+//!                         valve = amplifier.pressure_for(amplifier.voltage_for(cmd)) }
 //! if k % N_record == 0  { trace.push(..); every CHUNK_ROWS new rows: sink.write_rows(new rows) }
-//! bench.step(cmd)       // stops at standstill (belt speed < stop speed)
+//! bench.step(valve)     // stops at standstill (belt speed < stop speed)
 //! ```
 //!
 //! Every row goes into the in-memory [`Trace`] (for the metrics), and each [`CHUNK_ROWS`] new rows
@@ -21,7 +23,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use absbench_control::ControlError;
 use absbench_core::{BrakeCommand, Controller, Measurement, Signals};
-use absbench_plant::{Bench, BenchState, PlantError, Schedule, StepOutcome};
+use absbench_plant::{Bench, BenchState, MovementProgram, PlantError, Schedule, StepOutcome};
 
 use crate::plan::RunPlan;
 use crate::scenario::Scenario;
@@ -136,6 +138,7 @@ pub struct Runner {
     bench: Bench,
     controller: Box<dyn Controller>,
     demand: Schedule,
+    movements: MovementProgram,
     control_period_s: f64,
     ticks_per_control: u64,
     ticks_per_record: u64,
@@ -201,6 +204,7 @@ impl Runner {
             bench,
             controller,
             demand: plan.demand.clone(),
+            movements: plan.movements.clone(),
             control_period_s: plan.control_period_s,
             ticks_per_control: plan.ticks_per_control,
             ticks_per_record: plan.ticks_per_record,
@@ -284,6 +288,7 @@ impl Runner {
         let mut meas = Measurement::default();
         let mut signals = Signals::default();
         let mut demand_pa = 0.0;
+        let mut valve_pa = 0.0;
         let start = self.bench.tick();
         let mut k: u64 = 0;
         let mut next_progress_s = PROGRESS_INTERVAL_S;
@@ -300,6 +305,9 @@ impl Runner {
                     }
                 }
                 demand_pa = self.demand.at(t_s);
+                let distance_m = self.bench.state().belt_distance_m;
+                let setpoints = self.movements.at(t_s, distance_m);
+                self.bench.set_setpoints(&setpoints);
                 meas = self.bench.measure(demand_pa);
                 if wants_truth {
                     meas.truth = Some(self.bench.truth());
@@ -323,6 +331,8 @@ impl Runner {
                     self.record(trace, sink, &meas, demand_pa, &cmd, &signals)?;
                     return Err(SimError::NonFinite { t_s, channel });
                 }
+                // Through the amplifier card, as the main application drives the valve.
+                valve_pa = self.bench.amplifier().through(cmd.pressure_pa);
             }
             if k.is_multiple_of(self.ticks_per_record) {
                 self.record(trace, sink, &meas, demand_pa, &cmd, &signals)?;
@@ -330,7 +340,7 @@ impl Runner {
             if self.bench.tick() - start >= self.total_ticks {
                 return Ok(StopReason::EndTime);
             }
-            let outcome = self.bench.step(cmd.pressure_pa);
+            let outcome = self.bench.step(valve_pa);
             k += 1;
             if matches!(outcome, StepOutcome::NonFinite) {
                 self.record(trace, sink, &meas, demand_pa, &cmd, &signals)?;

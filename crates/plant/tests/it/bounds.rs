@@ -192,12 +192,14 @@ fn the_initial_speed_and_the_load_schedule_stay_within_the_bench_limits() {
     c.params.limits = BenchLimits::default().with_max_belt_speed_kph(250.0);
     Bench::new(c).unwrap();
     let c = BenchConfig {
-        normal_load: Schedule::steps(vec![(0.0, 3200.0), (1.0, 2e4)]).unwrap(),
+        initial_setpoints: absbench_plant::Setpoints::straight(2e4),
         ..BenchConfig::default()
     };
     let e = refused(c);
     assert!(
-        e.contains("normal_load_n (at t = 1 s)` = 20000: must lie in [0, 10000]"),
+        e.contains("initial_setpoints.normal_load_n")
+            && e.contains("20000")
+            && e.contains("[0, 10000]"),
         "{e}"
     );
     let mut c = BenchConfig::default();

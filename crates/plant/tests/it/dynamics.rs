@@ -12,7 +12,7 @@ const BOTH: [Integrator; 2] = [Integrator::SemiImplicitEuler, Integrator::Rk4];
 fn constant_brake_torque_without_tire_force_decelerates_the_wheel_linearly() {
     for integrator in BOTH {
         let mut c = ideal_config(Road::DryAsphalt.burckhardt(), 27.2, integrator);
-        c.normal_load = Schedule::constant(0.0);
+        c.initial_setpoints.normal_load_n = 0.0;
         let p = c.params;
         let omega0 = 27.2 / p.rolling_radius_m;
         let pressure = bar_to_pa(20.0);
@@ -214,9 +214,13 @@ fn varying_load_scales_the_tire_force() {
         27.2,
         Integrator::SemiImplicitEuler,
     );
-    c.normal_load = Schedule::linear(vec![(0.0, 3200.0), (1.0, 4200.0)]).unwrap();
+    c.movement.normal_load_time_constant_s = 0.0;
     let max = c.params.max_pressure_pa;
     let mut b = Bench::new(c).unwrap();
+    // The vertical actuator moves at its rate limit (50 kN/s): 500 N in 10 ms.
+    b.set_setpoints(&absbench_plant::Setpoints::straight(3700.0));
+    b.step(max);
+    assert_relative_eq!(b.state().normal_load_n, 3205.0, max_relative = 1e-12);
     for _ in 0..5000 {
         b.step(max);
     }
@@ -296,8 +300,8 @@ fn bench_new_rejects_bad_values_naming_field_and_value() {
     });
     check(c, &["surface[0].curve.b", "-2"]);
     let mut c = d();
-    c.normal_load = Schedule::constant(-5.0);
-    check(c, &["normal_load_n", "-5"]);
+    c.initial_setpoints.normal_load_n = -5.0;
+    check(c, &["initial_setpoints.normal_load_n", "-5"]);
     let mut c = d();
     c.pad_friction = Schedule::steps(vec![(0.0, 1.0), (1.0, -0.5)]).unwrap();
     check(c, &["pad_friction (at t = 1 s)", "-0.5"]);

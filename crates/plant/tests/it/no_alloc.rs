@@ -52,7 +52,6 @@ fn busy_config(integrator: Integrator) -> BenchConfig {
         ),
     ])
     .unwrap();
-    c.normal_load = Schedule::linear(vec![(0.0, 3200.0), (1.0, 3600.0)]).unwrap();
     c.pad_friction = Schedule::steps(vec![(0.0, 1.0), (0.5, 0.8)]).unwrap();
     c
 }
@@ -73,6 +72,16 @@ fn step_and_measure_do_not_allocate() {
                 } else {
                     2.0e6
                 };
+                let load_n = if (k / 300).is_multiple_of(2) {
+                    3200.0
+                } else {
+                    3600.0
+                };
+                b.set_setpoints(&absbench_plant::Setpoints {
+                    slip_angle_rad: 0.05,
+                    camber_rad: -0.02,
+                    ..absbench_plant::Setpoints::straight(load_n)
+                });
                 if b.step(cmd) == StepOutcome::NonFinite {
                     sink = f64::NAN;
                 }

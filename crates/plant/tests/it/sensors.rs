@@ -41,7 +41,7 @@ fn reading_updates_only_at_notches_so_latency_grows_as_the_wheel_slows() {
     };
     let mut c = config(s);
     // No tire force: the wheel decelerates at a constant rate under the brake.
-    c.normal_load = absbench_plant::Schedule::constant(0.0);
+    c.initial_setpoints.normal_load_n = 0.0;
     let kb = c.params.brake_gain_nm_per_pa;
     let iw = c.params.wheel_inertia_kg_m2;
     let pressure = bar_to_pa(8.0);
@@ -115,20 +115,26 @@ fn pressure_and_belt_sensors_are_noisy_around_the_truth() {
     let (mut sum_p, mut sum_v, mut distinct) = (0.0, 0.0, 0);
     let mut last = 0.0;
     for _ in 0..n {
+        b.step(bar_to_pa(30.0));
         let m = b.measure(0.0);
-        sum_p += m.brake_pressure_pa;
-        sum_v += m.belt_speed_mps;
+        // The noise belongs to the plant tick: reading twice at one tick reads the same value.
+        assert_eq!(m, b.measure(0.0));
+        let truth = b.state();
+        sum_p += m.brake_pressure_pa - truth.caliper_pressure_pa;
+        sum_v += m.belt_speed_mps - truth.belt_speed_mps;
         if m.brake_pressure_pa != last {
             distinct += 1;
         }
         last = m.brake_pressure_pa;
     }
-    let truth = *b.state();
     let mean_p = sum_p / n as f64;
     let mean_v = sum_v / n as f64;
     // Offset 5e3 Pa, noise 2e4 Pa: the mean of 2000 readings is within 4 standard errors.
-    assert!((mean_p - truth.caliper_pressure_pa - 5e3).abs() < 4.0 * 2e4 / (n as f64).sqrt());
-    assert!((mean_v - truth.belt_speed_mps).abs() < 4.0 * 0.02 / (n as f64).sqrt());
+    assert!(
+        (mean_p - 5e3).abs() < 4.0 * 2e4 / (n as f64).sqrt(),
+        "{mean_p}"
+    );
+    assert!(mean_v.abs() < 4.0 * 0.02 / (n as f64).sqrt(), "{mean_v}");
     assert_eq!(distinct, n);
 }
 

@@ -41,8 +41,9 @@ use absbench_control::road_class::RoadClasses;
 use absbench_control::{BenchModel, ControllerConfig, ControllerKind, ControllerPlan};
 use absbench_core::units::{BAR_TO_PA, kph_to_mps};
 use absbench_plant::{
-    BenchConfig, BenchParams, BrakeModel, HydraulicParams, PlantError, Schedule, SegmentStart,
-    SensorParams, SurfaceSchedule, SurfaceSegment,
+    BenchConfig, BenchParams, BrakeModel, HydraulicParams, MovementAxis, MovementParams,
+    MovementProgram, MovementSchedule, PlantError, Schedule, SegmentStart, SensorParams, Setpoints,
+    SurfaceSchedule, SurfaceSegment, ValveAmplifier,
 };
 
 use bounds::{Bounds, check_num, num_or};
@@ -260,11 +261,26 @@ impl Scenario {
             params,
             brake: self.brake,
             surface: SurfaceSchedule::new(self.surfaces.clone())?,
-            normal_load: self.load.clone(),
             pad_friction: self.pad_friction.clone(),
             sensors,
             initial_speed_mps: self.initial_speed_mps,
+            amplifier: ValveAmplifier::for_max_pressure(params.max_pressure_pa),
+            movement: MovementParams::default(),
+            initial_setpoints: self.movement_program().initial(),
         })
+    }
+
+    /// The test program's movements: the `[load]` schedule as the vertical actuator's setpoint;
+    /// camber, slip angle and lateral position at 0.
+    #[must_use]
+    pub fn movement_program(&self) -> MovementProgram {
+        MovementProgram {
+            normal_load: MovementSchedule {
+                axis: MovementAxis::Time,
+                schedule: self.load.clone(),
+            },
+            ..MovementProgram::constant(Setpoints::straight(self.bench.normal_load_n))
+        }
     }
 
     /// The same scenario with another controller kind, with that kind's default parameters (and the
