@@ -451,10 +451,12 @@ mod tests {
 
     #[test]
     fn a_program_reads_time_or_distance() {
-        let mut p = MovementProgram::default();
-        p.slip_angle = MovementSchedule {
-            axis: MovementAxis::Distance,
-            schedule: Schedule::steps(vec![(0.0, 0.0), (10.0, 0.07)]).unwrap(),
+        let p = MovementProgram {
+            slip_angle: MovementSchedule {
+                axis: MovementAxis::Distance,
+                schedule: Schedule::steps(vec![(0.0, 0.0), (10.0, 0.07)]).unwrap(),
+            },
+            ..MovementProgram::default()
         };
         assert_eq!(p.at(100.0, 9.9).slip_angle_rad, 0.0);
         assert_eq!(p.at(0.0, 10.0).slip_angle_rad, 0.07);
