@@ -351,6 +351,14 @@ impl Bench {
         self.movers.positions()
     }
 
+    /// The lateral force the tire would give now with the wheel rolling freely (no longitudinal
+    /// slip), at the same slip angle, camber, load and surface, N: the reference of the side force
+    /// kept while braking. The longitudinal-only model gives no side force: 0.
+    #[must_use]
+    pub fn free_rolling_lateral_force_n(&self) -> f64 {
+        0.0
+    }
+
     /// The true state (for traces and metrics).
     #[must_use]
     pub fn state(&self) -> &BenchState {
