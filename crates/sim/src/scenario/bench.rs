@@ -84,10 +84,67 @@ pub(super) fn bench(raw: &RawScenario, p: &mut Problems<'_>) -> BenchParams {
     {
         bench.limits = bench.limits.with_max_belt_speed_kph(kph);
     }
+    limits(b, &mut bench.limits, p);
     if let Err(e) = bench.validate() {
         plant_problem(p, b, &e);
     }
     bench
+}
+
+/// The movement actuators' ranges and rates in `[bench]` (`max_camber_deg`, …): each sets the
+/// bench's range table ([`absbench_plant::BenchLimits`]); the angle and lateral ranges are
+/// symmetric, ±max; the load range is [0, max].
+fn limits(b: &raw::RawBench, l: &mut absbench_plant::BenchLimits, p: &mut Problems<'_>) {
+    use absbench_plant::Range;
+    let deg = 1.0_f64.to_radians();
+    let get = |p: &mut Problems<'_>, v: &raw::Num, key: &str, max: f64| {
+        v.as_ref()
+            .and_then(|v| check_num(p, v, &format!("bench.{key}"), Bounds::above(0.0, max)))
+    };
+    if let Some(x) = get(p, &b.max_normal_load_n, "max_normal_load_n", 1e6) {
+        l.normal_load_n = Range::new(0.0, x);
+    }
+    if let Some(x) = get(p, &b.max_camber_deg, "max_camber_deg", 90.0) {
+        l.camber_rad = Range::new(-x * deg, x * deg);
+    }
+    if let Some(x) = get(p, &b.max_slip_angle_deg, "max_slip_angle_deg", 90.0) {
+        l.slip_angle_rad = Range::new(-x * deg, x * deg);
+    }
+    if let Some(x) = get(p, &b.max_lateral_position_m, "max_lateral_position_m", 10.0) {
+        l.lateral_position_m = Range::new(-x, x);
+    }
+    if let Some(x) = get(
+        p,
+        &b.max_normal_load_rate_n_per_s,
+        "max_normal_load_rate_n_per_s",
+        1e9,
+    ) {
+        l.normal_load_rate_n_per_s = x;
+    }
+    if let Some(x) = get(
+        p,
+        &b.max_camber_rate_deg_per_s,
+        "max_camber_rate_deg_per_s",
+        1e6,
+    ) {
+        l.camber_rate_rad_per_s = x * deg;
+    }
+    if let Some(x) = get(
+        p,
+        &b.max_slip_angle_rate_deg_per_s,
+        "max_slip_angle_rate_deg_per_s",
+        1e6,
+    ) {
+        l.slip_angle_rate_rad_per_s = x * deg;
+    }
+    if let Some(x) = get(
+        p,
+        &b.max_lateral_rate_m_per_s,
+        "max_lateral_rate_m_per_s",
+        1e6,
+    ) {
+        l.lateral_rate_m_per_s = x;
+    }
 }
 
 /// The `[bench]` key, and the factor from SI to the file's unit, of a plant parameter.
@@ -115,7 +172,7 @@ fn plant_problem(p: &mut Problems<'_>, b: &raw::RawBench, e: &PlantError) {
     };
     let (key, scale, file_unit) = bench_key(field);
     let span = match key {
-        "normal_load_n" => b.normal_load_n.as_ref(),
+        "normal_load_n" => b.normal_load_n.as_ref().or(b.max_normal_load_n.as_ref()),
         "rolling_radius_m" => b.rolling_radius_m.as_ref(),
         "wheel_inertia_kg_m2" => b.wheel_inertia_kg_m2.as_ref(),
         "brake_gain_nm_per_bar" => b.brake_gain_nm_per_bar.as_ref(),

@@ -29,6 +29,7 @@ mod bench;
 mod bounds;
 mod controller;
 mod error;
+mod movements;
 mod raw;
 mod schedule;
 mod sections;
@@ -41,15 +42,16 @@ use absbench_control::road_class::RoadClasses;
 use absbench_control::{BenchModel, ControllerConfig, ControllerKind, ControllerPlan};
 use absbench_core::units::{BAR_TO_PA, kph_to_mps};
 use absbench_plant::{
-    BenchConfig, BenchParams, BrakeModel, HydraulicParams, MovementAxis, MovementParams,
-    MovementProgram, MovementSchedule, PlantError, Schedule, SegmentStart, SensorParams, Setpoints,
-    SurfaceSchedule, SurfaceSegment, ValveAmplifier,
+    BenchConfig, BenchParams, BrakeModel, HydraulicParams, MovementParams, MovementProgram,
+    PlantError, Schedule, SegmentStart, SensorParams, SurfaceSchedule, SurfaceSegment,
+    ValveAmplifier,
 };
 
 use bounds::{Bounds, check_num, num_or};
 pub use controller::controller_keys;
 use error::{LineIndex, Problems};
 pub use error::{Problem, ScenarioError};
+pub use movements::movement_keys;
 use raw::{RawScenario, Sp};
 pub use schedule::MAX_POINTS;
 
@@ -105,8 +107,12 @@ pub struct Scenario {
     pub surfaces: Vec<SurfaceSegment>,
     /// The driver's pressure demand over time, Pa (default: maximum pressure from t = 0).
     pub demand: Schedule,
-    /// Vertical load over time, N (default: `bench.normal_load_n`).
-    pub load: Schedule,
+    /// The movement actuators' setpoints (paper Table I: vertical load, camber, slip angle,
+    /// lateral position), each over time or belt distance, SI (default: the bench's
+    /// `normal_load_n`, the rest 0).
+    pub movements: MovementProgram,
+    /// The movement actuators' lags (`[bench.movement]`).
+    pub movement_params: MovementParams,
     /// Pad-friction factor over time (default 1).
     pub pad_friction: Schedule,
     /// Sensor settings.
@@ -265,22 +271,16 @@ impl Scenario {
             sensors,
             initial_speed_mps: self.initial_speed_mps,
             amplifier: ValveAmplifier::for_max_pressure(params.max_pressure_pa),
-            movement: MovementParams::default(),
-            initial_setpoints: self.movement_program().initial(),
+            movement: self.movement_params,
+            initial_setpoints: self.movements.initial(),
         })
     }
 
-    /// The test program's movements: the `[load]` schedule as the vertical actuator's setpoint;
-    /// camber, slip angle and lateral position at 0.
+    /// The test program's movements: `[load]` as the vertical actuator's setpoint, `[camber]`,
+    /// `[slip_angle]` and `[lateral]` (each 0 when not given).
     #[must_use]
     pub fn movement_program(&self) -> MovementProgram {
-        MovementProgram {
-            normal_load: MovementSchedule {
-                axis: MovementAxis::Time,
-                schedule: self.load.clone(),
-            },
-            ..MovementProgram::constant(Setpoints::straight(self.bench.normal_load_n))
-        }
+        self.movements.clone()
     }
 
     /// The same scenario with another controller kind, with that kind's default parameters (and the
@@ -558,7 +558,9 @@ fn validate(
         p.at(span, format!("`brake.dead_time_s`: {e}"));
     }
     let surfaces = surfaces::surfaces(p, &raw.surface, base_dir);
-    let (demand, load, pad_friction) = schedules(&raw, &bench, p);
+    let (demand, pad_friction) = schedules(&raw, &bench, p);
+    let movements = movements::program(&raw, &bench, t.initial_speed_mps, p);
+    let movement_params = movements::params(&raw, p);
     let sensors = sections::sensors(p, raw.sensors.as_ref());
     let ctx = controller::BenchContext {
         model: bench_model(&bench),
@@ -613,7 +615,8 @@ fn validate(
         brake,
         surfaces,
         demand,
-        load,
+        movements,
+        movement_params,
         pad_friction,
         sensors,
         controller: controller?,
@@ -622,12 +625,8 @@ fn validate(
     })
 }
 
-/// `[demand]`, `[load]` and `[pad_friction]`.
-fn schedules(
-    raw: &RawScenario,
-    bench: &BenchParams,
-    p: &mut Problems<'_>,
-) -> (Schedule, Schedule, Schedule) {
+/// `[demand]` and `[pad_friction]`.
+fn schedules(raw: &RawScenario, bench: &BenchParams, p: &mut Problems<'_>) -> (Schedule, Schedule) {
     let max_bar = bench.max_pressure_pa / BAR_TO_PA;
     let demand = match &raw.demand {
         None => Schedule::constant(bench.max_pressure_pa),
@@ -640,19 +639,6 @@ fn schedules(
             (&d.get_ref().constant_bar, "constant_bar"),
             Bounds::within(0.0, max_bar),
             BAR_TO_PA,
-        ),
-    };
-    let load = match &raw.load {
-        None => Schedule::constant(bench.normal_load_n),
-        Some(d) => schedule::schedule(
-            p,
-            "load",
-            d.span(),
-            d.get_ref().interpolation.as_ref(),
-            (&d.get_ref().points_n, "points_n"),
-            (&d.get_ref().constant_n, "constant_n"),
-            Bounds::above(0.0, bench.limits.normal_load_n.max),
-            1.0,
         ),
     };
     let pad_friction = match &raw.pad_friction {
@@ -668,7 +654,7 @@ fn schedules(
             1.0,
         ),
     };
-    (demand, load, pad_friction)
+    (demand, pad_friction)
 }
 
 /// What is allowed but looks like a mistake.

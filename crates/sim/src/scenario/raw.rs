@@ -29,6 +29,9 @@ pub(crate) struct RawScenario {
     pub surface: Vec<Sp<RawSurface>>,
     pub demand: Option<Sp<RawDemand>>,
     pub load: Option<Sp<RawLoad>>,
+    pub camber: Option<Sp<RawAngle>>,
+    pub slip_angle: Option<Sp<RawAngle>>,
+    pub lateral: Option<Sp<RawLateral>>,
     pub pad_friction: Option<Sp<RawPad>>,
     pub sensors: Option<RawSensors>,
     pub controller: Option<Sp<BTreeMap<Sp<String>, Sp<toml::Value>>>>,
@@ -46,6 +49,25 @@ pub(crate) struct RawBench {
     pub belt_inertia_kg_m2: Num,
     pub dt_s: Num,
     pub max_belt_speed_kph: Num,
+    pub max_normal_load_n: Num,
+    pub max_camber_deg: Num,
+    pub max_slip_angle_deg: Num,
+    pub max_lateral_position_m: Num,
+    pub max_normal_load_rate_n_per_s: Num,
+    pub max_camber_rate_deg_per_s: Num,
+    pub max_slip_angle_rate_deg_per_s: Num,
+    pub max_lateral_rate_m_per_s: Num,
+    pub movement: Option<RawBenchMovement>,
+}
+
+/// `[bench.movement]`: the movement actuators' lags.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawBenchMovement {
+    pub camber_time_constant_s: Num,
+    pub slip_angle_time_constant_s: Num,
+    pub normal_load_time_constant_s: Num,
+    pub lateral_time_constant_s: Num,
 }
 
 #[derive(Debug, Deserialize)]
@@ -105,8 +127,29 @@ pub(crate) struct RawDemand {
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawLoad {
     pub interpolation: Option<Sp<String>>,
+    pub axis: Option<Sp<String>>,
     pub points_n: Points,
     pub constant_n: Num,
+}
+
+/// `[camber]`, `[slip_angle]`: an angle in degrees over time or belt distance.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawAngle {
+    pub interpolation: Option<Sp<String>>,
+    pub axis: Option<Sp<String>>,
+    pub points_deg: Points,
+    pub constant_deg: Num,
+}
+
+/// `[lateral]`: the wheel's lateral position on the belt, m, over time or belt distance.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawLateral {
+    pub interpolation: Option<Sp<String>>,
+    pub axis: Option<Sp<String>>,
+    pub points_m: Points,
+    pub constant_m: Num,
 }
 
 #[derive(Debug, Deserialize)]

@@ -1,10 +1,12 @@
 //! Integration tests of absbench-sim (one test binary for the crate).
 
 mod determinism;
+mod movements;
 mod no_alloc;
 mod paper_bands;
 mod partial;
 mod physics;
+mod regression;
 mod requirements;
 mod scenario_errors;
 mod scenario_v2;
