@@ -30,7 +30,7 @@ use crate::scenario::Scenario;
 use crate::sink::{NullSink, TraceSink};
 use crate::trace::{Trace, TrueRow};
 
-/// Rows per chunk handed to the sink (≈ 240 kB of trace at 30 channels: 1 s at 1 kHz).
+/// Rows per chunk handed to the sink (≈ 340 kB of trace at 41 channels: 1 s at 1 kHz).
 pub const CHUNK_ROWS: usize = 1024;
 
 /// How often, in simulated seconds, [`RunControl::progress`] is called.
@@ -159,7 +159,10 @@ impl std::fmt::Debug for Runner {
     }
 }
 
-fn row(s: &BenchState, rolling_radius_m: f64) -> TrueRow {
+/// One trace row of the bench's true state; the free-rolling reference Fy0 is evaluated here,
+/// once per recorded row (not per plant step).
+fn row(bench: &Bench, rolling_radius_m: f64) -> TrueRow {
+    let s: &BenchState = bench.state();
     TrueRow {
         t_s: s.t_s,
         belt_speed_mps: s.belt_speed_mps,
@@ -176,6 +179,17 @@ fn row(s: &BenchState, rolling_radius_m: f64) -> TrueRow {
         normal_load_n: s.normal_load_n,
         pad_friction: s.pad_friction,
         segment: s.segment,
+        lateral_force_n: s.lateral_force_n,
+        aligning_moment_nm: s.aligning_moment_nm,
+        mu_y: s.mu_y,
+        free_rolling_lateral_force_n: bench.free_rolling_lateral_force_n(),
+        camber_cmd_rad: s.movement_setpoints.camber_rad,
+        camber_rad: s.movement.camber_rad,
+        slip_angle_cmd_rad: s.movement_setpoints.slip_angle_rad,
+        slip_angle_rad: s.movement.slip_angle_rad,
+        normal_load_cmd_n: s.movement_setpoints.normal_load_n,
+        lateral_position_cmd_m: s.movement_setpoints.lateral_position_m,
+        lateral_position_m: s.movement.lateral_position_m,
     }
 }
 
@@ -381,7 +395,7 @@ impl Runner {
                 .map_err(|source| SimError::Sink { t_s, source })?;
         }
         trace.push(
-            &row(self.bench.state(), self.rolling_radius_m),
+            &row(&self.bench, self.rolling_radius_m),
             meas,
             demand_pa,
             cmd,

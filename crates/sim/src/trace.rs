@@ -97,6 +97,29 @@ channels! {
     Fault => "fault",
     /// Index of the surface segment under the wheel.
     Segment => "segment",
+    /// Lateral tyre force Fy, N (wheel frame, ISO sign: positive to the wheel's left).
+    LateralForce => "lateral_force_n",
+    /// Self-aligning moment Mz, N·m.
+    AligningMoment => "aligning_moment_nm",
+    /// Side-force coefficient µy = Fy/Fz.
+    MuY => "mu_y",
+    /// Free-rolling reference Fy0: the lateral force with the wheel rolling freely at the same
+    /// slip angle, camber, load and surface, N (sampled at each row).
+    FreeRollingLateralForce => "free_rolling_lateral_force_n",
+    /// Camber setpoint (commanded, clamped to the bench's range), rad.
+    CamberCmd => "camber_cmd_rad",
+    /// Camber actuator position, rad.
+    Camber => "camber_rad",
+    /// Slip-angle setpoint, rad.
+    SlipAngleCmd => "slip_angle_cmd_rad",
+    /// Slip-angle actuator position, rad.
+    SlipAngle => "slip_angle_rad",
+    /// Vertical-load setpoint, N (the position is `normal_load_n`).
+    NormalLoadCmd => "normal_load_cmd_n",
+    /// Lateral-position setpoint of the wheel on the belt, m.
+    LateralPositionCmd => "lateral_position_cmd_m",
+    /// Lateral position of the wheel on the belt (0 = centre line), m.
+    LateralPosition => "lateral_position_m",
 }
 
 /// Number of channels.
@@ -138,6 +161,28 @@ pub struct TrueRow {
     pub pad_friction: f64,
     /// Surface segment index.
     pub segment: usize,
+    /// Lateral force Fy, N.
+    pub lateral_force_n: f64,
+    /// Aligning moment Mz, N·m.
+    pub aligning_moment_nm: f64,
+    /// Side-force coefficient µy.
+    pub mu_y: f64,
+    /// Free-rolling lateral force Fy0, N.
+    pub free_rolling_lateral_force_n: f64,
+    /// Camber setpoint, rad.
+    pub camber_cmd_rad: f64,
+    /// Camber position, rad.
+    pub camber_rad: f64,
+    /// Slip-angle setpoint, rad.
+    pub slip_angle_cmd_rad: f64,
+    /// Slip-angle position, rad.
+    pub slip_angle_rad: f64,
+    /// Vertical-load setpoint, N.
+    pub normal_load_cmd_n: f64,
+    /// Lateral-position setpoint, m.
+    pub lateral_position_cmd_m: f64,
+    /// Lateral position, m.
+    pub lateral_position_m: f64,
 }
 
 /// A recorded run: one column per [`Channel`], all of equal length.
@@ -179,7 +224,7 @@ impl Trace {
         t
     }
 
-    /// The most rows [`Trace::reserved_for`] reserves up front: 131 072, ≈ 31 MB at 30 channels
+    /// The most rows [`Trace::reserved_for`] reserves up front: 131 072, ≈ 43 MB at 41 channels
     /// (131 s at 1 kHz); past it the columns grow by doubling.
     pub const RESERVE_CAP_ROWS: usize = 1 << 17;
 
@@ -290,6 +335,17 @@ impl Trace {
             signals.abs_active,
             f64::from(signals.fault),
             row.segment as f64,
+            row.lateral_force_n,
+            row.aligning_moment_nm,
+            row.mu_y,
+            row.free_rolling_lateral_force_n,
+            row.camber_cmd_rad,
+            row.camber_rad,
+            row.slip_angle_cmd_rad,
+            row.slip_angle_rad,
+            row.normal_load_cmd_n,
+            row.lateral_position_cmd_m,
+            row.lateral_position_m,
         ];
         for (col, v) in self.columns.iter_mut().zip(values) {
             col.push(v);
@@ -396,6 +452,17 @@ mod tests {
             normal_load_n: 13.0,
             pad_friction: 14.0,
             segment: 15,
+            lateral_force_n: 31.0,
+            aligning_moment_nm: 32.0,
+            mu_y: 33.0,
+            free_rolling_lateral_force_n: 34.0,
+            camber_cmd_rad: 35.0,
+            camber_rad: 36.0,
+            slip_angle_cmd_rad: 37.0,
+            slip_angle_rad: 38.0,
+            normal_load_cmd_n: 39.0,
+            lateral_position_cmd_m: 40.0,
+            lateral_position_m: 41.0,
         };
         let meas = Measurement {
             t_s: 99.0,
@@ -456,6 +523,17 @@ mod tests {
             ("abs_active", 27.0),
             ("fault", 28.0),
             ("segment", 15.0),
+            ("lateral_force_n", 31.0),
+            ("aligning_moment_nm", 32.0),
+            ("mu_y", 33.0),
+            ("free_rolling_lateral_force_n", 34.0),
+            ("camber_cmd_rad", 35.0),
+            ("camber_rad", 36.0),
+            ("slip_angle_cmd_rad", 37.0),
+            ("slip_angle_rad", 38.0),
+            ("normal_load_cmd_n", 39.0),
+            ("lateral_position_cmd_m", 40.0),
+            ("lateral_position_m", 41.0),
         ];
         for (name, value) in expected {
             let c = Channel::from_name(name).unwrap_or_else(|| panic!("no channel {name}"));

@@ -172,6 +172,37 @@ impl<'a> Run<'a> {
         (den > 0.0 && num.is_finite()).then(|| num / den)
     }
 
+    /// Side force kept over the ABS window: mean |Fy| / mean |Fy0| over the window rows where
+    /// both are finite, or why there is none.
+    fn side_force(&self) -> Result<f64, String> {
+        if self.window.is_empty() {
+            return Err("no ABS window (no braking above the cut-out speed)".to_owned());
+        }
+        let fy = self.trace.get(Channel::LateralForce);
+        let fy0 = self.trace.get(Channel::FreeRollingLateralForce);
+        let (mut kept, mut free, mut n) = (0.0, 0.0, 0usize);
+        for &k in &self.window {
+            if fy[k].is_finite() && fy0[k].is_finite() {
+                kept += fy[k].abs();
+                free += fy0[k].abs();
+                n += 1;
+            }
+        }
+        if n == 0 {
+            return Err("no finite lateral force in the ABS window".to_owned());
+        }
+        let (kept, free) = (kept / n as f64, free / n as f64);
+        if free < self.cfg.min_side_force_n {
+            return Err(format!(
+                "no side force to keep: the free-rolling side force |Fy0| averages {} N over the \
+                 ABS window (below {} N; no slip angle)",
+                crate::fmt_num((free * 1e3).round() / 1e3),
+                crate::fmt_num(self.cfg.min_side_force_n)
+            ));
+        }
+        Ok(kept / free)
+    }
+
     /// RMS of `a − b` over the window samples where it is finite.
     fn window_rmse(&self, a: Channel, b: &[f64]) -> Option<f64> {
         let a = self.trace.get(a);
@@ -363,6 +394,20 @@ pub fn pressure_cycles_per_s(r: &Run) -> Option<f64> {
     let cycles = count_cycles(r.window.iter().map(|&k| cmd[k]), r.cfg.cycle_hysteresis_pa);
     let window_s = abs_window_s(r);
     (window_s > 0.0).then(|| cycles as f64 / window_s)
+}
+
+/// Side force kept while ABS works: mean |Fy| over mean |Fy0| (the free-rolling lateral force
+/// at the same slip angle, camber, load and surface) over the ABS window's rows; `None` when
+/// there is no side force to keep (|Fy0| ≈ 0: no slip angle) or no window.
+#[must_use]
+pub fn side_force_kept(r: &Run) -> Option<f64> {
+    r.side_force().ok()
+}
+
+/// Why [`side_force_kept`] is `None` (`None` when it has a value).
+#[must_use]
+pub fn side_force_kept_reason(r: &Run) -> Option<String> {
+    r.side_force().err()
 }
 
 /// Time with a non-zero controller fault flag, s.

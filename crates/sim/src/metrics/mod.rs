@@ -29,6 +29,11 @@
 //!   terms (shipped: ice 0.35, snow 0.45, wet 0.62, dry 0.70, so boundaries 0.40, 0.535, 0.66). True
 //!   class from µ*: the crossings of the adhesion input terms (shipped: ice < 0.11 ≤ snow < 0.396 ≤ wet
 //!   < 0.925 ≤ dry).
+//! - **Side force kept**: mean |Fy| over mean |Fy0| over the ABS window's rows (the rows every
+//!   other ABS measure uses), Fy0 being the free-rolling lateral force at the same slip angle,
+//!   camber, load and surface, sampled with each row. 1: braking costs no side force; 0: none is
+//!   left (a locked wheel). `null`, with `side_force_kept_reason`, when mean |Fy0| is below
+//!   [`MetricsConfig::min_side_force_n`] (1 N: no slip angle) or there is no window.
 //! - **Pressure cycles**: local maxima of the commanded pressure, each followed by a fall of at least
 //!   the hysteresis (2 bar), per second of the window.
 //!
@@ -60,6 +65,8 @@
 //! | `road_type_accuracy` | – | share of samples with the right road class (null if no road type) |
 //! | `pressure_cycles_per_s` | 1/s | command pressure cycles per second of the window |
 //! | `fault_time_s` | s | time with a non-zero controller fault flag |
+//! | `side_force_kept` | – | mean \|Fy\| / mean \|Fy0\| over the ABS window (null when \|Fy0\| ≈ 0) |
+//! | `side_force_kept_reason` | – | why `side_force_kept` is null (absent otherwise) |
 //!
 //! Each `segments` entry: `index`, `road` (preset or label), `road_class` (ice, snow, wet, dry: from µ*),
 //! `from_s` (time the wheel entered it, null if never), `from_m` (belt distance then), `peak_mu` and
@@ -101,6 +108,9 @@ pub struct MetricsConfig {
     pub segments: Vec<String>,
     /// The road classes of the controller's road-type block (default: the shipped `.fis`).
     pub road_classes: RoadClasses,
+    /// Mean |Fy0| below which there is no side force to keep, N (default 1 N, ≈ 0.03 % of the
+    /// nominal load: a design choice for "no slip angle").
+    pub min_side_force_n: f64,
 }
 
 /// Upper end of the R13-H window, m/s (45 km/h).
@@ -123,6 +133,7 @@ impl Default for MetricsConfig {
             belt_inertia_kg_m2: bench.belt_inertia_kg_m2,
             segments: vec!["surface".to_owned()],
             road_classes: RoadClasses::shipped(),
+            min_side_force_n: 1.0,
         }
     }
 }
@@ -235,6 +246,12 @@ pub struct Summary {
     pub pressure_cycles_per_s: Option<f64>,
     /// Time with a non-zero controller fault flag, s.
     pub fault_time_s: f64,
+    /// Side force kept while ABS works: mean |Fy| / mean |Fy0| over the ABS window (`null` when
+    /// |Fy0| ≈ 0, see `side_force_kept_reason`).
+    pub side_force_kept: Option<f64>,
+    /// Why `side_force_kept` is `null` (absent when it has a value).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub side_force_kept_reason: Option<String>,
 }
 
 /// Percentile `p` ∈ [0, 1] of `values` by linear interpolation between order statistics (type 7).
@@ -302,6 +319,8 @@ pub fn summarize(
         road_type_accuracy: m::road_type_accuracy(&r),
         pressure_cycles_per_s: m::pressure_cycles_per_s(&r),
         fault_time_s: m::fault_time_s(&r),
+        side_force_kept: m::side_force_kept(&r),
+        side_force_kept_reason: m::side_force_kept_reason(&r),
     }
 }
 
@@ -339,6 +358,47 @@ mod tests {
             k += 1;
         }
         tr
+    }
+
+    /// `tr` with Fy and Fy0 set per row from the belt speed: `fy(v)`, `fy0(v)`.
+    fn with_side_force(tr: &Trace, fy: impl Fn(f64) -> f64, fy0: impl Fn(f64) -> f64) -> Trace {
+        let mut out = Trace::with_capacity(tr.len());
+        for k in 0..tr.len() {
+            let mut row: Vec<f64> = Channel::ALL.iter().map(|&c| tr.get(c)[k]).collect();
+            let v = row[Channel::BeltSpeed as usize];
+            row[Channel::LateralForce as usize] = fy(v);
+            row[Channel::FreeRollingLateralForce as usize] = fy0(v);
+            out.push_values(&row);
+        }
+        out
+    }
+
+    #[test]
+    fn side_force_kept_is_mean_fy_over_mean_fy0_in_the_abs_window() {
+        let g = absbench_core::units::G_MPS2;
+        let base = synthetic(20.0, 0.5 * g, 0.8, 0.1);
+        let cfg = MetricsConfig::default();
+        // Fy = −1000 N (sign does not matter) against Fy0 = −2000 N above the cut-out speed;
+        // below it (outside the window) a full side force that must not count.
+        let tr = with_side_force(
+            &base,
+            |v| if v >= 3.0 { -1000.0 } else { -2000.0 },
+            |_| -2000.0,
+        );
+        let s = summarize(&tr, &cfg, "x", "y");
+        assert!((s.side_force_kept.unwrap() - 0.5).abs() < 1e-12, "{s:?}");
+        assert_eq!(s.side_force_kept_reason, None);
+        let json = serde_json::to_value(&s).unwrap();
+        assert!(json.get("side_force_kept_reason").is_none());
+        // No slip angle: Fy0 = 0, no value and a reason.
+        let straight = with_side_force(&base, |_| 0.0, |_| 0.0);
+        let s = summarize(&straight, &cfg, "x", "y");
+        assert_eq!(s.side_force_kept, None);
+        let why = s.side_force_kept_reason.unwrap();
+        assert!(why.contains("no side force to keep"), "{why}");
+        // No lateral channels at all (NaN): a reason too.
+        let s = summarize(&base, &cfg, "x", "y");
+        assert!(s.side_force_kept_reason.unwrap().contains("no finite"));
     }
 
     #[test]

@@ -67,7 +67,7 @@ pub const SCHEMA_VERSION: i64 = 2;
 pub const MAX_SCENARIO_BYTES: usize = 4 << 20;
 
 /// The most trace rows a run may record: `duration_s · record_rate_hz` (3600 s at 1 kHz). At
-/// 30 channels that is at most ≈ 0.9 GB of trace in memory, reached only if the run lasts.
+/// 41 channels that is at most ≈ 1.2 GB of trace in memory, reached only if the run lasts.
 pub const MAX_TRACE_ROWS: f64 = 3.6e6;
 
 /// The most plant steps a run may take: `duration_s / dt_s` (≈ 45 s of computing at 45 ns a step).

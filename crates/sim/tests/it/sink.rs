@@ -266,6 +266,23 @@ fn whole_trace_through_new_sink_in_both_formats() {
     let names = trace_channel_names();
     assert_eq!(names[0], "t_s");
     assert_eq!(names.len(), Channel::ALL.len());
+    // The lateral channels and the movement actuators (commanded and actual) are columns too.
+    for n in [
+        "lateral_force_n",
+        "aligning_moment_nm",
+        "mu_y",
+        "free_rolling_lateral_force_n",
+        "camber_cmd_rad",
+        "camber_rad",
+        "slip_angle_cmd_rad",
+        "slip_angle_rad",
+        "normal_load_cmd_n",
+        "normal_load_n",
+        "lateral_position_cmd_m",
+        "lateral_position_m",
+    ] {
+        assert!(names.contains(&n), "{n}");
+    }
 
     let csv = tempfile::NamedTempFile::new().unwrap();
     let mut sink = new_sink(TraceFormat::Csv, csv.reopen().unwrap(), &names).unwrap();
