@@ -1,5 +1,6 @@
 //! Integration tests of absbench-sim (one test binary for the crate).
 
+mod curve;
 mod determinism;
 mod movements;
 mod no_alloc;

@@ -8,7 +8,7 @@ use crate::util::repo_root;
 
 fn shipped() -> Vec<PathBuf> {
     let mut out = Vec::new();
-    for dir in ["scenarios/examples", "scenarios/paper"] {
+    for dir in ["scenarios/examples", "scenarios/paper", "scenarios/curve"] {
         let d = repo_root().join(dir);
         for e in std::fs::read_dir(&d).unwrap_or_else(|e| panic!("{}: {e}", d.display())) {
             let p = e.unwrap().path();

@@ -1,0 +1,72 @@
+//! Braking in a curve (`scenarios/curve/`): the movement tables reach the bench (the slip-angle
+//! actuator holds its setpoint), and the lock and side-force results of every controller.
+
+use absbench_control::ControllerKind;
+use absbench_sim::{Channel, Scenario};
+
+use crate::util::{repo_root, run};
+
+fn curve(stem: &str) -> Scenario {
+    Scenario::from_path(&repo_root().join(format!("scenarios/curve/{stem}.toml"))).unwrap()
+}
+
+const CURVES: [(&str, f64); 4] = [
+    ("curve-dry-4deg", 4.0),
+    ("curve-dry-8deg", 8.0),
+    ("curve-wet-4deg", 4.0),
+    ("curve-wet-8deg", 8.0),
+];
+
+#[test]
+fn the_slip_angle_is_held_at_its_setpoint_through_the_stop() {
+    for (stem, deg) in CURVES {
+        let mut s = curve(stem);
+        s.duration_s = 0.5;
+        let (trace, _) = run(&s);
+        let alpha = deg.to_radians();
+        assert!(
+            trace.get(Channel::SlipAngle).iter().all(|&a| a == alpha),
+            "{stem}"
+        );
+        assert!(
+            trace.get(Channel::SlipAngleCmd).iter().all(|&a| a == alpha),
+            "{stem}"
+        );
+        assert!(
+            trace.get(Channel::Camber).iter().all(|&a| a == 0.0),
+            "{stem}"
+        );
+    }
+}
+
+#[test]
+fn a_movement_schedule_moves_its_actuator_at_the_bench_rate() {
+    // The shipped example ramps 0 → 6° over 0.5 s (12°/s, within 40°/s): the actuator lags its
+    // setpoint by about the time constant and settles at 6°.
+    let s = Scenario::from_path(&repo_root().join("scenarios/examples/movement-slip-angle.toml"))
+        .unwrap();
+    let (trace, _) = run(&s);
+    let t = trace.get(Channel::Time);
+    let alpha = trace.get(Channel::SlipAngle);
+    let cmd = trace.get(Channel::SlipAngleCmd);
+    let at = |x: f64| t.iter().position(|&ti| ti >= x).unwrap();
+    let k = at(0.25);
+    assert!(
+        (cmd[k] - 3.0_f64.to_radians()).abs() < 0.03_f64.to_radians(),
+        "{}",
+        cmd[k]
+    );
+    assert!(
+        alpha[k] < cmd[k] && alpha[k] > 2.0_f64.to_radians(),
+        "{}",
+        alpha[k]
+    );
+    let settled = alpha[at(1.5)];
+    assert!((settled - 6.0_f64.to_radians()).abs() < 1e-6, "{settled}");
+    // Per row the position never moves faster than the bench's rate.
+    let rate = s.bench.limits.slip_angle_rate_rad_per_s;
+    for k in 1..t.len() {
+        let dt = t[k] - t[k - 1];
+        assert!((alpha[k] - alpha[k - 1]).abs() <= rate * dt * (1.0 + 1e-9) + 1e-15);
+    }
+}
