@@ -6,6 +6,7 @@
 //! (file, line and reason named); 130 / 143 interrupted by SIGINT / SIGTERM, after the data are
 //! written.
 
+mod curve;
 mod exec;
 mod figures;
 mod plot;
@@ -115,6 +116,11 @@ pub struct PaperArgs {
     /// source tree).
     #[arg(long)]
     pub scenarios: Option<PathBuf>,
+    /// Folder of the braking-in-a-curve scenarios, a section of the report that is not in the
+    /// paper's figures (default: `curve` beside the paper's folder; the section is skipped, with
+    /// a warning, when that folder does not exist).
+    #[arg(long)]
+    pub curve: Option<PathBuf>,
     #[command(flatten)]
     pub common: CommonArgs,
 }
@@ -398,6 +404,19 @@ fn cmd_paper(a: &PaperArgs) -> anyhow::Result<ExitCode> {
         .iter()
         .map(|f| Scenario::from_path(f).map_err(anyhow::Error::from))
         .collect::<anyhow::Result<Vec<_>>>()?;
+    let (curve_scenarios, curve_skipped) = match &a.curve {
+        Some(d) => (curve::read_scenarios(d)?, None),
+        None => {
+            let d = dir.parent().unwrap_or(Path::new(".")).join("curve");
+            if d.is_dir() {
+                (curve::read_scenarios(&d)?, None)
+            } else {
+                let why = format!("no curve scenarios at {}", d.display());
+                warn(&format!("{why}: the braking-in-a-curve section is skipped"));
+                (Vec::new(), Some(why))
+            }
+        }
+    };
     let out = prepare_out(&a.out, "paper", a.common.force)?;
     let opts = RunOptions {
         format: a.common.format.into(),
@@ -441,7 +460,11 @@ fn cmd_paper(a: &PaperArgs) -> anyhow::Result<ExitCode> {
             figure_svg: plots[1].clone(),
         });
     }
-    let rep = report::paper_report(&tests);
+    let curves = curve::CurveSection {
+        tests: curve::run_tests(&out, &curve_scenarios, opts)?,
+        skipped: curve_skipped,
+    };
+    let rep = report::paper_report(&tests, &curves);
     out.write_atomic(Path::new("report.md"), rep.markdown.as_bytes())?;
     out.write_atomic(Path::new("report.html"), rep.html.as_bytes())?;
     say(&rep.text);
@@ -450,6 +473,7 @@ fn cmd_paper(a: &PaperArgs) -> anyhow::Result<ExitCode> {
         a.out.join("report.md").display(),
         a.out.join("report.html").display()
     ));
-    let all: Vec<&Outcome> = tests.iter().flat_map(|t| [&t.real, &t.simulated]).collect();
+    let mut all: Vec<&Outcome> = tests.iter().flat_map(|t| [&t.real, &t.simulated]).collect();
+    all.extend(curves.tests.iter().map(curve::CurveTest::own_run));
     finish(&all, a.common.strict, &a.out.display().to_string())
 }

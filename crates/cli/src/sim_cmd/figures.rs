@@ -95,6 +95,55 @@ pub(crate) fn run_figure(
     o: &Outcome,
     simulated: Option<&Outcome>,
 ) -> anyhow::Result<[PathBuf; 2]> {
+    run_figure_with(stem, o, simulated, false)
+}
+
+/// [`run_figure`] with two more panels for braking in a curve: (e) the lateral force Fy with its
+/// free-rolling reference Fy0, (f) the side-force coefficient µy beside the longitudinal µ.
+pub(crate) fn curve_figure(stem: &Path, o: &Outcome) -> anyhow::Result<[PathBuf; 2]> {
+    run_figure_with(stem, o, None, true)
+}
+
+/// The lateral panels of a curve run.
+fn lateral_panels(o: &Outcome) -> [Panel; 2] {
+    let tr = &o.trace;
+    let t = tr.get(Channel::Time);
+    let kn = 1e-3;
+    [
+        Panel {
+            title: "(e) lateral force".into(),
+            y_label: "force (kN)".into(),
+            series: vec![
+                Series::new(
+                    "Fy0 (free rolling)",
+                    t,
+                    tr.get(Channel::FreeRollingLateralForce),
+                    kn,
+                    SIMULATED,
+                )
+                .width(2),
+                Series::new("Fy (real)", t, tr.get(Channel::LateralForce), kn, REAL),
+            ],
+            y_range: None,
+        },
+        Panel {
+            title: "(f) friction coefficients".into(),
+            y_label: "µ".into(),
+            series: vec![
+                Series::new("µ (along the belt)", t, tr.get(Channel::Mu), 1.0, WHEEL),
+                Series::new("µy (side force)", t, tr.get(Channel::MuY), 1.0, REAL),
+            ],
+            y_range: None,
+        },
+    ]
+}
+
+fn run_figure_with(
+    stem: &Path,
+    o: &Outcome,
+    simulated: Option<&Outcome>,
+    lateral: bool,
+) -> anyhow::Result<[PathBuf; 2]> {
     let tr = &o.trace;
     let t = tr.get(Channel::Time);
     let bar = 1.0 / BAR_TO_PA;
@@ -197,7 +246,7 @@ pub(crate) fn run_figure(
         ),
         Series::new("slip (real)", t, tr.get(Channel::Slip), 1.0, REAL),
     ];
-    let panels = [
+    let mut panels = vec![
         Panel {
             title: "(a) belt and wheel speeds".into(),
             y_label: "speed (m/s)".into(),
@@ -229,6 +278,9 @@ pub(crate) fn run_figure(
             y_range: Some((0.0, 1.0)),
         },
     ];
+    if lateral {
+        panels.extend(lateral_panels(o));
+    }
     let mut markers = Vec::new();
     mu_jumps(o, EVENT, &mut markers);
     if let Some(tc) = cutout_time_s(o) {
@@ -250,6 +302,19 @@ pub(crate) fn run_figure(
 /// Writes `stem.png` and `stem.svg` overlaying every controller: belt speed, wheel speed, slip and
 /// caliper pressure.
 pub(crate) fn overlay_figure(stem: &Path, outcomes: &[Outcome]) -> anyhow::Result<[PathBuf; 2]> {
+    overlay_with(stem, outcomes, false)
+}
+
+/// [`overlay_figure`] for braking in a curve: belt speed, slip, lateral force Fy and µy of every
+/// controller.
+pub(crate) fn curve_overlay_figure(
+    stem: &Path,
+    outcomes: &[Outcome],
+) -> anyhow::Result<[PathBuf; 2]> {
+    overlay_with(stem, outcomes, true)
+}
+
+fn overlay_with(stem: &Path, outcomes: &[Outcome], lateral: bool) -> anyhow::Result<[PathBuf; 2]> {
     let bar = 1.0 / BAR_TO_PA;
     let series = |ch: Channel, scale: f64| -> Vec<Series> {
         outcomes
@@ -266,7 +331,33 @@ pub(crate) fn overlay_figure(stem: &Path, outcomes: &[Outcome]) -> anyhow::Resul
             })
             .collect()
     };
-    let panels = [
+    let curve_panels = [
+        Panel {
+            title: "(a) belt speed".into(),
+            y_label: "speed (m/s)".into(),
+            series: series(Channel::BeltSpeed, 1.0),
+            y_range: None,
+        },
+        Panel {
+            title: "(b) slip".into(),
+            y_label: "slip".into(),
+            series: series(Channel::Slip, 1.0),
+            y_range: Some((0.0, 1.0)),
+        },
+        Panel {
+            title: "(c) lateral force Fy".into(),
+            y_label: "force (kN)".into(),
+            series: series(Channel::LateralForce, 1e-3),
+            y_range: None,
+        },
+        Panel {
+            title: "(d) side-force coefficient µy".into(),
+            y_label: "µy".into(),
+            series: series(Channel::MuY, 1.0),
+            y_range: None,
+        },
+    ];
+    let straight_panels = [
         Panel {
             title: "(a) belt speed".into(),
             y_label: "speed (m/s)".into(),
@@ -292,6 +383,11 @@ pub(crate) fn overlay_figure(stem: &Path, outcomes: &[Outcome]) -> anyhow::Resul
             y_range: None,
         },
     ];
+    let panels = if lateral {
+        curve_panels
+    } else {
+        straight_panels
+    };
     let mut markers = Vec::new();
     for (i, o) in outcomes.iter().enumerate() {
         mu_jumps(o, EVENT, &mut markers);

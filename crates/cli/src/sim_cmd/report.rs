@@ -8,6 +8,7 @@ use absbench_sim::Channel;
 use absbench_sim::metrics::{RoadClass, SegmentSummary, Summary};
 
 use super::Outcome;
+use super::curve::{CurveSection, CurveTest};
 use super::plot::tick;
 
 /// A table in three forms.
@@ -328,8 +329,120 @@ fn civil_from_days(days: i64) -> (i64, u32, u32) {
     (y, m, d)
 }
 
+/// The glossary line of the curve section's side-force measure.
+const SIDE_FORCE_KEPT: &str = "side force kept: the mean |Fy| over the mean free-rolling |Fy0| \
+     (the lateral force the tyre would give rolling freely at the same slip angle, camber, load and \
+     surface) over the ABS window's rows, the same rows as ε; 1: braking costs no side force, 0: \
+     none is left (a locked wheel slides)";
+
+/// "yes" when the wheel locked above the cut-out speed.
+fn locked(s: &Summary) -> &'static str {
+    if s.wheel_locked_above_cutout {
+        "yes"
+    } else {
+        "no"
+    }
+}
+
+/// The table of every curve test and controller (Markdown): ε, side force kept, lock.
+pub(crate) fn curve_table(curves: &[CurveTest]) -> String {
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "| test | controller | stopping distance (m) | adhesion utilisation ε | side force kept | \
+         wheel lock time (s) | longest lock (s) | locked above cut-out |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    for c in curves {
+        for o in &c.runs {
+            let s = &o.summary;
+            let _ = writeln!(
+                md,
+                "| {} | {}{} | {} | {} | {} | {:.3} | {:.3} | {} |",
+                c.stem,
+                s.controller,
+                if o.error.is_some() {
+                    " (run failed)"
+                } else {
+                    ""
+                },
+                f(s.stopping_distance_m, 2),
+                f(s.adhesion_utilization, 3),
+                f(s.side_force_kept, 3),
+                s.wheel_lock_time_s,
+                s.longest_lock_s,
+                locked(s)
+            );
+        }
+    }
+    md
+}
+
+/// The curve section of the report (Markdown) and its terminal lines.
+fn curve_section(section: &CurveSection, md: &mut String, text: &mut String) {
+    let _ = writeln!(
+        md,
+        "## Braking in a curve (not in the paper's figures)\n\n\
+         These tests are not in the paper: they are absbench's own. Each is the paper's full-demand \
+         stop from 27.2 m/s with the tyre steered to a constant slip angle (4° and 8°, on dry and on \
+         wet asphalt), run with every controller kind on the same bench. A braking wheel at a slip \
+         angle trades side force for brake force; the table sets the adhesion utilisation along \
+         the belt (ε, as above) beside the {SIDE_FORCE_KEPT}. \"Locked above cut-out\" is the \
+         wheel-lock measure above (slip > 0.5 while ABS is in charge).\n"
+    );
+    let _ = writeln!(text, "== braking in a curve (not in the paper's figures)");
+    if let Some(why) = &section.skipped {
+        let _ = writeln!(md, "Not run: {why}.\n");
+        let _ = writeln!(text, "  not run: {why}");
+        return;
+    }
+    md.push_str(&curve_table(&section.tests));
+    let _ = writeln!(md);
+    for c in &section.tests {
+        let own = c.own_run();
+        let _ = writeln!(md, "### {}\n", c.stem);
+        if !own.scenario.description.is_empty() {
+            let _ = writeln!(md, "{}\n", own.scenario.description);
+        }
+        for o in &c.runs {
+            let s = &o.summary;
+            let _ = writeln!(
+                text,
+                "  {:<16} {:<11} ε {}, side force kept {}, lock {:.3} s (longest {:.3} s)",
+                c.stem,
+                s.controller,
+                f(s.adhesion_utilization, 3),
+                f(s.side_force_kept, 3),
+                s.wheel_lock_time_s,
+                s.longest_lock_s
+            );
+            if let Some(e) = &o.error {
+                let _ = writeln!(
+                    md,
+                    "**{} failed:** {e} (partial results kept).\n",
+                    s.controller
+                );
+            }
+        }
+        if let Some(why) = &own.summary.side_force_kept_reason {
+            let _ = writeln!(
+                md,
+                "No side force kept for {}: {why}.\n",
+                own.summary.controller
+            );
+        }
+        for (suffix, fig) in [("", &c.figure), ("-controllers", &c.overlay)] {
+            let png = fig[0]
+                .file_name()
+                .map(|n| format!("curve/{}/{}", c.stem, n.to_string_lossy()))
+                .unwrap_or_default();
+            let _ = writeln!(md, "![{}{suffix}]({png})\n", c.stem);
+        }
+    }
+}
+
 /// Builds the paper report.
-pub(crate) fn paper_report(tests: &[PaperTest]) -> Report {
+pub(crate) fn paper_report(tests: &[PaperTest], curves: &CurveSection) -> Report {
     let mut text = String::new();
     let mut md = String::new();
     let mut html = String::new();
@@ -527,8 +640,17 @@ pub(crate) fn paper_report(tests: &[PaperTest]) -> Report {
             .unwrap_or_default();
         let _ = writeln!(md, "\n![{}]({png})\n", t.stem);
     }
-    let _ = writeln!(md, "**{all_pass} of {all_total} checks pass.**");
+    let _ = writeln!(md, "**{all_pass} of {all_total} checks pass.**\n");
     let _ = writeln!(text, "{all_pass} of {all_total} checks pass");
+    curve_section(curves, &mut md, &mut text);
+    let mut svgs: Vec<(String, PathBuf)> = tests
+        .iter()
+        .map(|t| (t.stem.clone(), t.figure_svg.clone()))
+        .collect();
+    for c in &curves.tests {
+        svgs.push((c.stem.clone(), c.figure[1].clone()));
+        svgs.push((format!("{}-controllers", c.stem), c.overlay[1].clone()));
+    }
 
     // HTML: the Markdown's content as HTML, with the figures inlined as SVG.
     let _ = writeln!(
@@ -540,7 +662,7 @@ pub(crate) fn paper_report(tests: &[PaperTest]) -> Report {
          th{{background:#eee}}.pass{{color:#176117}}.fail{{color:#b00;font-weight:bold}}\
          .fig svg{{max-width:100%;height:auto}}</style></head><body>"
     );
-    html += &markdown_to_html(&md, tests);
+    html += &markdown_to_html(&md, &svgs);
     html += "</body></html>\n";
     Report {
         text,
@@ -550,8 +672,8 @@ pub(crate) fn paper_report(tests: &[PaperTest]) -> Report {
 }
 
 /// A small Markdown → HTML conversion for the report's own Markdown (headings, paragraphs, tables,
-/// bold, images replaced by the inline SVG of the figure).
-fn markdown_to_html(md: &str, tests: &[PaperTest]) -> String {
+/// bold, images replaced by the inline SVG of the figure named in `figures`: name, SVG file).
+fn markdown_to_html(md: &str, figures: &[(String, PathBuf)]) -> String {
     let mut out = String::new();
     let mut in_table = false;
     let inline = |s: &str| -> String {
@@ -598,14 +720,16 @@ fn markdown_to_html(md: &str, tests: &[PaperTest]) -> String {
             out += "</table>\n";
             in_table = false;
         }
-        if let Some(h) = line.strip_prefix("## ") {
+        if let Some(h) = line.strip_prefix("### ") {
+            let _ = writeln!(out, "<h3>{}</h3>", inline(h));
+        } else if let Some(h) = line.strip_prefix("## ") {
             let _ = writeln!(out, "<h2>{}</h2>", inline(h));
         } else if let Some(h) = line.strip_prefix("# ") {
             let _ = writeln!(out, "<h1>{}</h1>", inline(h));
         } else if let Some(rest) = line.strip_prefix("![") {
             let stem = rest.split(']').next().unwrap_or("");
-            if let Some(t) = tests.iter().find(|t| t.stem == stem) {
-                let svg = std::fs::read_to_string(&t.figure_svg).unwrap_or_default();
+            if let Some((_, path)) = figures.iter().find(|(name, _)| name == stem) {
+                let svg = std::fs::read_to_string(path).unwrap_or_default();
                 let svg = match svg.find("<svg") {
                     Some(i) => &svg[i..],
                     None => "<p>(figure missing)</p>",

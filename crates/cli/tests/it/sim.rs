@@ -236,8 +236,40 @@ fn paper_writes_every_test_and_a_self_contained_report() {
     let md = fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("0.14–0.18"), "the paper's numbers are quoted");
     let html = fs::read_to_string(out.join("report.html")).unwrap();
-    assert_eq!(html.matches("<svg").count(), 4);
+    // The paper's four figures, and per curve test its figure and the controllers' overlay.
+    assert_eq!(html.matches("<svg").count(), 4 + 2 * 4);
     assert!(!html.contains("src=\"http") && !html.contains("href=\"http"));
+    // The braking-in-a-curve section, marked as not the paper's, with every controller.
+    assert!(
+        md.contains("## Braking in a curve (not in the paper's figures)"),
+        "{md}"
+    );
+    for t in [
+        "curve-dry-4deg",
+        "curve-dry-8deg",
+        "curve-wet-4deg",
+        "curve-wet-8deg",
+    ] {
+        assert!(md.contains(&format!("### {t}")), "{t}");
+        for f in [
+            "trace.csv",
+            "summary.json",
+            "figure.png",
+            "figure.svg",
+            "controllers.png",
+            "controllers.svg",
+        ] {
+            assert!(out.join("curve").join(t).join(f).is_file(), "curve/{t}/{f}");
+        }
+        for k in ["none", "paper-fuzzy", "bang-bang", "pi", "bosch", "oracle"] {
+            assert!(md.contains(&format!("| {t} | {k} |")), "{t} {k}");
+        }
+        let summary = fs::read_to_string(out.join("curve").join(t).join("summary.json")).unwrap();
+        assert!(summary.contains("\"side_force_kept\""), "{summary}");
+    }
+    let csv = fs::read_to_string(out.join("curve/summary.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 4 * 6, "{csv}");
+    assert!(stdout.contains("braking in a curve"), "{stdout}");
 }
 
 #[test]
@@ -259,7 +291,13 @@ fn paper_report_names_its_build_explains_its_terms_and_points_nowhere_outside() 
         .arg("--out")
         .arg(&out));
     assert!(o.status.success(), "{stderr}");
+    // No `curve` folder beside the scenarios: the curve section is skipped, and says so.
+    assert!(
+        stderr.contains("braking-in-a-curve section is skipped"),
+        "{stderr}"
+    );
     let md = fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("Not run: no curve scenarios at"), "{md}");
     let html = fs::read_to_string(out.join("report.html")).unwrap();
     let head: String = md.lines().take(4).collect::<Vec<_>>().join("\n");
     assert!(
@@ -326,4 +364,17 @@ fn figures_mark_events_and_keep_plain_ticks() {
         .filter(|t| t.parse::<f64>().is_ok() && t.contains('.') && t.ends_with('0'))
         .collect();
     assert!(padded.is_empty(), "ticks with trailing zeros: {padded:?}");
+}
+
+#[test]
+fn paper_with_a_missing_curve_folder_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let (o, _, stderr) = run(absbench()
+        .arg("paper")
+        .arg("--curve")
+        .arg(dir.path().join("nowhere"))
+        .arg("--out")
+        .arg(dir.path().join("paper")));
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("nowhere"), "{stderr}");
 }

@@ -70,3 +70,41 @@ fn a_movement_schedule_moves_its_actuator_at_the_bench_rate() {
         assert!((alpha[k] - alpha[k - 1]).abs() <= rate * dt * (1.0 + 1e-9) + 1e-15);
     }
 }
+
+/// The ABS controllers that lock the wheel above the cut-out speed in a curve test, as measured
+/// (`wheel_locked_above_cutout`): (test, controller). Empty: none of them locks. The `none`
+/// controller, which passes the full demand through, locks in every test (checked apart).
+const ABS_LOCKS: &[(&str, &str)] = &[];
+
+#[test]
+fn no_abs_controller_locks_the_wheel_above_the_cutout_in_a_curve() {
+    let mut table = String::from("test            controller   ε      side force kept  lock (s)\n");
+    let mut locks = Vec::new();
+    for (stem, _) in CURVES {
+        let s = curve(stem);
+        for kind in ControllerKind::ALL {
+            let (_, m) = run(&s.with_controller(kind));
+            table += &format!(
+                "{stem:<15} {:<12} {:<6} {:<16} {:.3}\n",
+                kind.name(),
+                m.adhesion_utilization
+                    .map_or("-".into(), |e| format!("{e:.3}")),
+                m.side_force_kept.map_or("-".into(), |k| format!("{k:.3}")),
+                m.wheel_lock_time_s
+            );
+            if kind == ControllerKind::None {
+                assert!(
+                    m.wheel_locked_above_cutout,
+                    "{stem}: the pass-through must lock"
+                );
+            } else if m.wheel_locked_above_cutout {
+                locks.push((stem, kind.name()));
+            }
+        }
+    }
+    println!("{table}");
+    assert_eq!(
+        locks, ABS_LOCKS,
+        "controllers that lock in a curve:\n{table}"
+    );
+}
