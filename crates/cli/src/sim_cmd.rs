@@ -268,9 +268,10 @@ pub(crate) fn summary_table(s: &Summary) -> String {
         opt(s.mean_deceleration_mps2, 2)
     ));
     out.push_str(&format!(
-        "  wheel lock time {:.3} s, max slip above cut-out {}\n",
+        "  wheel lock time {:.3} s, max slip above cut-out {}, side force kept {}\n",
         s.wheel_lock_time_s,
-        opt(s.max_slip_above_cutout, 3)
+        opt(s.max_slip_above_cutout, 3),
+        opt(s.side_force_kept, 3)
     ));
     out.push_str(&format!(
         "  v̂ RMSE {} m/s, µ̂ RMSE {}, road type accuracy {}, pressure cycles {} /s\n",

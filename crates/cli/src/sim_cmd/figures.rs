@@ -89,13 +89,22 @@ fn cutout_time_s(o: &Outcome) -> Option<f64> {
 
 /// Writes `stem.png` and `stem.svg`: (a) belt speeds: real (measured), simulated (the simplified model,
 /// when given), estimated v̂, and the wheel's ω·re; (b) pressures; (c) road type against the true
-/// surface's class; (d) slip with s_ref and s*.
+/// surface's class; (d) slip with s_ref and s*; and, when the tyre ran at a slip angle or camber,
+/// the lateral panels of [`curve_figure`].
 pub(crate) fn run_figure(
     stem: &Path,
     o: &Outcome,
     simulated: Option<&Outcome>,
 ) -> anyhow::Result<[PathBuf; 2]> {
-    run_figure_with(stem, o, simulated, false)
+    run_figure_with(stem, o, simulated, steered(o))
+}
+
+/// Whether the run had the tyre at a slip angle or a camber at some moment (then its figure gets
+/// the lateral panels of [`curve_figure`]).
+fn steered(o: &Outcome) -> bool {
+    [Channel::SlipAngle, Channel::Camber]
+        .iter()
+        .any(|&c| o.trace.get(c).iter().any(|&x| x != 0.0 && x.is_finite()))
 }
 
 /// [`run_figure`] with two more panels for braking in a curve: (e) the lateral force Fy with its

@@ -20,11 +20,14 @@ use crate::util::parse;
 #[test]
 fn closed_loop_run_does_not_allocate() {
     for kind in ["paper-fuzzy", "none", "bang-bang", "pi", "bosch", "oracle"] {
-        // 1 s at 1e-4 s: 10 000 ticks, 100 control steps, 1001 recorded samples; a µ jump and noisy
-        // sensors so every branch of the loop runs.
+        // 1 s at 1e-4 s: 10 000 ticks, 100 control steps, 1001 recorded samples; a µ jump, noisy
+        // sensors and moving actuators (by time and by distance) so every branch of the loop runs.
         let text = format!(
             "name = \"a\"\ninitial_speed_mps = 27.2\nduration_s = 1.0\n[controller]\nkind = \"{kind}\"\n\
-             [[surface]]\nfrom_s = 0.0\nroad = \"dry-asphalt\"\n[[surface]]\nfrom_s = 0.5\nroad = \"snow\"\n"
+             [[surface]]\nfrom_s = 0.0\nroad = \"dry-asphalt\"\n[[surface]]\nfrom_s = 0.5\nroad = \"snow\"\n\
+             [slip_angle]\ninterpolation = \"linear\"\npoints_deg = [[0.0, 0.0], [0.5, 4.0]]\n\
+             [camber]\naxis = \"distance\"\npoints_deg = [[0.0, 0.0], [5.0, -2.0]]\n\
+             [load]\ninterpolation = \"linear\"\npoints_n = [[0.0, 3200.0], [0.8, 3500.0]]\n"
         );
         let s = parse(&text).unwrap();
         let mut runner = Runner::new(&RunPlan::new(&s).unwrap()).unwrap();
