@@ -89,6 +89,61 @@ impl BenchEngine {
         self.bench.tick()
     }
 
+    /// [`status`] bits of the bench now.
+    #[must_use]
+    pub fn status(&self) -> u32 {
+        self.status
+    }
+
+    /// Whether the bench's state went non-finite (stepping further is pointless).
+    #[must_use]
+    pub fn is_halted(&self) -> bool {
+        self.status & status::NON_FINITE != 0
+    }
+
+    /// The simulated time of the current tick, ns (the timestamp of lockstep frames).
+    #[must_use]
+    pub fn sim_time_ns(&self) -> u64 {
+        sim_time_ns(self.bench.tick(), self.description.dt_s)
+    }
+
+    /// One lockstep command: applies `command`, then steps `ticks_per_command` plant ticks,
+    /// handing `emit` a sensor frame at every tick that is a multiple of `ticks_per_frame` and
+    /// one at the end (never two at one tick). Stops early at standstill or when the state goes
+    /// non-finite (the last frame has [`status::STOPPED`] or [`status::NON_FINITE`]); a bench
+    /// already stopped steps no more and emits the frame of its tick. Frames are stamped with the
+    /// simulated time, so that a lockstep test is the same wherever it runs. No allocation.
+    pub fn step_lockstep(
+        &mut self,
+        command: &CommandFrame,
+        ticks_per_command: u64,
+        ticks_per_frame: u64,
+        mut emit: impl FnMut(&SensorFrame),
+    ) {
+        self.apply(command);
+        let per_frame = ticks_per_frame.max(1);
+        let mut emitted_at = None;
+        if self.status & (status::STOPPED | status::NON_FINITE) == 0 {
+            for _ in 0..ticks_per_command {
+                let outcome = self.step();
+                let tick = self.tick();
+                let end = !matches!(outcome, StepOutcome::Running);
+                if tick.is_multiple_of(per_frame) || end {
+                    let f = self.sensor_frame(self.sim_time_ns());
+                    emit(&f);
+                    emitted_at = Some(tick);
+                }
+                if end {
+                    break;
+                }
+            }
+        }
+        if emitted_at != Some(self.tick()) {
+            let f = self.sensor_frame(self.sim_time_ns());
+            emit(&f);
+        }
+    }
+
     /// The sensors' readings at the current tick, as the next frame in sequence (stamped
     /// `sent_ns`), with the true state. Reading twice at one tick reads the same values (the
     /// sensor noise is a function of the seed and the tick).
@@ -114,6 +169,13 @@ impl BenchEngine {
         self.seq += 1;
         frame
     }
+}
+
+/// The simulated time of plant tick `tick` at step `dt_s`, ns.
+#[must_use]
+pub fn sim_time_ns(tick: u64, dt_s: f64) -> u64 {
+    // Exact for the steps a bench uses; saturates (never panics) for absurd ones.
+    (tick as f64 * dt_s * 1e9).round() as u64
 }
 
 #[cfg(test)]

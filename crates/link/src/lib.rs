@@ -11,8 +11,14 @@
 use std::time::Duration;
 
 pub mod engine;
+pub mod realtime;
+pub mod seq;
+pub mod sim;
 
 pub use engine::BenchEngine;
+pub use realtime::RealTimeStepper;
+pub use seq::SeqTracker;
+pub use sim::SimLink;
 
 use absbench_plant::{BenchLimits, BenchState, Setpoints, ValveAmplifier};
 
@@ -40,8 +46,12 @@ pub struct BenchDescription {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Pace {
     /// The bench steps itself against the wall clock and streams sensor frames every
-    /// `sensor_period_s`.
-    RealTime,
+    /// `sensor_period_s`. Its watchdog releases the valve and holds the actuators when no command
+    /// came for 3 control periods.
+    RealTime {
+        /// The main application's control period (the watchdog's unit).
+        control_period: Duration,
+    },
     /// The bench advances only when told: on each command frame it steps `ticks_per_command`
     /// plant ticks, sending a sensor frame every `ticks_per_frame` ticks, the last one at the end.
     Lockstep {
@@ -131,6 +141,9 @@ pub struct LinkStats {
     /// Commands sent.
     pub commands_sent: u64,
 }
+
+/// Control periods without a command after which a bench's watchdog releases the valve.
+pub const WATCHDOG_PERIODS: u32 = 3;
 
 /// Errors of a link.
 #[non_exhaustive]
