@@ -14,6 +14,7 @@ pub mod engine;
 pub mod realtime;
 pub mod seq;
 pub mod sim;
+pub mod wire;
 
 pub use engine::BenchEngine;
 pub use realtime::RealTimeStepper;
