@@ -13,13 +13,17 @@ use std::time::Duration;
 pub mod engine;
 pub mod realtime;
 pub mod seq;
+pub mod server;
 pub mod sim;
+pub mod udp;
 pub mod wire;
 
 pub use engine::BenchEngine;
 pub use realtime::RealTimeStepper;
 pub use seq::SeqTracker;
+pub use server::{ServerOptions, VirtualBench};
 pub use sim::SimLink;
+pub use udp::UdpLink;
 
 use absbench_plant::{BenchLimits, BenchState, Setpoints, ValveAmplifier};
 
@@ -157,6 +161,14 @@ pub enum LinkError {
         addr: String,
         /// How long the link waited.
         waited: Duration,
+    },
+    /// The bench's address does not parse or resolve.
+    #[error("bench address `{addr}`: {reason}")]
+    BadAddress {
+        /// The address as given.
+        addr: String,
+        /// What is wrong.
+        reason: String,
     },
     /// The bench is running another test.
     #[error("the bench at {addr} is busy with another test")]

@@ -25,7 +25,7 @@ pub const FLAG_TRUTH: u8 = 1 << 0;
 /// Payload sizes, bytes.
 mod size {
     pub const HELLO: usize = 8;
-    pub const WELCOME: usize = 8 + 21 * 8;
+    pub const WELCOME: usize = 8 + 23 * 8;
     pub const START: usize = 32;
     pub const COMMAND: usize = 6 * 8;
     pub const SENSOR: usize = 8 + 8 + 9 * 8;

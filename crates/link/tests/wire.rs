@@ -90,7 +90,7 @@ fn sensor() -> impl Strategy<Value = SensorFrame> {
 }
 
 fn description() -> impl Strategy<Value = BenchDescription> {
-    prop::collection::vec(bits(), 21).prop_map(|v| {
+    prop::collection::vec(bits(), 23).prop_map(|v| {
         let mut d = BenchEngine::new(BenchConfig::default())
             .unwrap()
             .description()
@@ -117,6 +117,8 @@ fn description() -> impl Strategy<Value = BenchDescription> {
         d.amplifier.pressure_per_volt_pa_per_v = v[18];
         d.dt_s = v[19];
         d.sensor_period_s = v[20];
+        d.rolling_radius_m = v[21];
+        d.initial_speed_mps = v[22];
         d
     })
 }
@@ -236,6 +238,7 @@ proptest! {
         prop_assert_eq!(m2.kind(), m.message().kind());
         match (&m, &m2) {
             (Owned::Command(c), Message::Command(c2)) => {
+                prop_assert_eq!(format!("{:?}", c), format!("{:?}", c2));
                 prop_assert_eq!(c.seq, c2.seq);
                 prop_assert_eq!(c.sent_ns, c2.sent_ns);
                 prop_assert_eq!(c.valve_voltage_v.to_bits(), c2.valve_voltage_v.to_bits());
@@ -244,11 +247,17 @@ proptest! {
                 prop_assert_eq!(f.seq, f2.seq);
                 prop_assert_eq!(f.truth.is_some(), f2.truth.is_some());
                 prop_assert_eq!(f.status, f2.status);
+                prop_assert_eq!(format!("{:?}", f), format!("{:?}", f2));
             }
             (Owned::Busy(r), Message::Busy { reason }) | (Owned::Refused(r), Message::Refused { reason }) => {
                 prop_assert_eq!(r.as_str(), *reason);
             }
             (Owned::Start(p), Message::Start(p2)) => prop_assert_eq!(p, p2),
+            (Owned::Welcome(n, d), Message::Welcome { nonce, description }) => {
+                prop_assert_eq!(n, nonce);
+                prop_assert_eq!(format!("{:?}", d), format!("{:?}", description));
+            }
+
             _ => {}
         }
         if !matches!(m, Owned::Command(_) | Owned::Sensor(_)) {
