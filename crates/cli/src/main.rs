@@ -16,6 +16,7 @@ mod output;
 #[allow(dead_code)]
 mod signals;
 mod sim_cmd;
+mod virtual_bench_cmd;
 
 /// A virtual tire test bench for ABS control (Cabrera et al., IEEE TVT 2005).
 #[derive(Debug, Parser)]
@@ -33,6 +34,8 @@ enum Command {
     /// Closed-loop runs, comparisons and the paper's tests.
     #[command(flatten)]
     Sim(sim_cmd::SimCommand),
+    /// Serves a scenario's bench (surfaces, bench parameters, sensors) over UDP for `rig`.
+    VirtualBench(virtual_bench_cmd::VirtualBenchArgs),
 }
 
 /// Exit code for bad input (and any other error).
@@ -66,5 +69,6 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Fis(cmd) => fis_cmd::run(cmd),
         Command::Sim(cmd) => sim_cmd::run(cmd),
+        Command::VirtualBench(a) => virtual_bench_cmd::run(&a),
     }
 }
