@@ -6,3 +6,4 @@ mod robust;
 mod signals;
 mod sim;
 mod util;
+mod virtual_bench;
