@@ -749,6 +749,84 @@ mod tests {
         ));
     }
 
+    fn f64_at(buf: &[u8], at: usize) -> f64 {
+        f64::from_le_bytes(buf[at..at + 8].try_into().unwrap())
+    }
+
+    #[test]
+    fn payload_offsets_are_as_documented() {
+        let mut buf = [0u8; MAX_DATAGRAM];
+        let h = Header::default();
+        let mut d = crate::BenchEngine::new(absbench_plant::BenchConfig::default())
+            .unwrap()
+            .description()
+            .clone();
+        d.initial_speed_mps = 12.5;
+        let n = encode(
+            &h,
+            &Message::Welcome {
+                nonce: 3,
+                description: d.clone(),
+            },
+            &mut buf,
+        )
+        .unwrap();
+        assert_eq!(n, 224);
+        assert_eq!(f64_at(&buf, 40), d.limits.max_belt_speed_mps);
+        assert_eq!(f64_at(&buf, 176), d.amplifier.max_voltage_v);
+        assert_eq!(f64_at(&buf, 208), d.rolling_radius_m);
+        assert_eq!(f64_at(&buf, 216), 12.5);
+        let n = encode(
+            &h,
+            &Message::Start(Pace::Lockstep {
+                ticks_per_command: 100,
+                ticks_per_frame: 10,
+            }),
+            &mut buf,
+        )
+        .unwrap();
+        assert_eq!((n, buf[32]), (64, 1));
+        assert_eq!(&buf[48..56], &100u64.to_le_bytes());
+        let f = SensorFrame {
+            normal_load_n: 3.5,
+            positions: Setpoints {
+                lateral_position_m: 0.25,
+                ..Setpoints::default()
+            },
+            truth: Some(Truth {
+                state: BenchState {
+                    t_s: 1.5,
+                    mu_y: 0.75,
+                    segment: 2,
+                    wheel_locked: true,
+                    ..BenchState::default()
+                },
+                free_rolling_lateral_force_n: -4.0,
+            }),
+            ..SensorFrame::default()
+        };
+        encode(&h, &Message::Sensor(f), &mut buf).unwrap();
+        assert_eq!(buf[7], FLAG_TRUTH);
+        assert_eq!(f64_at(&buf, 80), 3.5);
+        assert_eq!(f64_at(&buf, 112), 0.25);
+        assert_eq!(f64_at(&buf, 120), 1.5);
+        assert_eq!(f64_at(&buf, 256), 0.75);
+        assert_eq!(&buf[336..344], &2u64.to_le_bytes());
+        assert_eq!(&buf[352..360], &1u64.to_le_bytes());
+        assert_eq!(f64_at(&buf, 360), -4.0);
+        let c = CommandFrame {
+            valve_voltage_v: 2.5,
+            setpoints: Setpoints {
+                lateral_position_m: 0.5,
+                ..Setpoints::default()
+            },
+            ..CommandFrame::default()
+        };
+        encode(&h, &Message::Command(c), &mut buf).unwrap();
+        assert_eq!(f64_at(&buf, 40), 2.5);
+        assert_eq!(f64_at(&buf, 72), 0.5);
+    }
+
     #[test]
     fn a_long_reason_is_cut_at_a_character_boundary() {
         let mut buf = [0u8; MAX_DATAGRAM];
