@@ -7,6 +7,11 @@
 //! movement setpoints) and sensor frames in ([`SensorFrame`]: what a real bench's sensors give).
 //! Every frame carries a sequence number and a timestamp; a link counts what it lost, what came
 //! late, twice or out of order ([`LinkStats`]).
+//!
+//! The links: [`SimLink`] (the simulated bench in the same process, lockstep or real time) and
+//! [`UdpLink`] (a bench over UDP, `docs/wire-protocol.md`); [`VirtualBench`] is the bench's side of
+//! the protocol. Both simulated benches step the same [`BenchEngine`], in real time through the
+//! same [`RealTimeStepper`].
 
 use std::time::Duration;
 
@@ -65,6 +70,51 @@ pub enum Pace {
         /// Plant ticks per sensor frame (the record interval).
         ticks_per_frame: u64,
     },
+}
+
+/// Shortest control period a real-time test may ask for.
+pub const MIN_CONTROL_PERIOD: Duration = Duration::from_millis(1);
+/// Longest control period a real-time test may ask for.
+pub const MAX_CONTROL_PERIOD: Duration = Duration::from_secs(1);
+/// Most plant ticks per lockstep command or frame.
+pub const MAX_LOCKSTEP_TICKS: u64 = 1_000_000;
+
+impl Pace {
+    /// Checks the pace's parameters: a control period in [`MIN_CONTROL_PERIOD`,
+    /// `MAX_CONTROL_PERIOD`], lockstep ticks per command and per frame in [1,
+    /// `MAX_LOCKSTEP_TICKS`].
+    ///
+    /// # Errors
+    ///
+    /// A sentence naming the parameter, its value and the range.
+    pub fn validate(&self) -> Result<(), String> {
+        match *self {
+            Pace::RealTime { control_period } => {
+                if (MIN_CONTROL_PERIOD..=MAX_CONTROL_PERIOD).contains(&control_period) {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "control period {control_period:?} is outside \
+                         [{MIN_CONTROL_PERIOD:?}, {MAX_CONTROL_PERIOD:?}]"
+                    ))
+                }
+            }
+            Pace::Lockstep {
+                ticks_per_command,
+                ticks_per_frame,
+            } => {
+                let ok = |t: u64| (1..=MAX_LOCKSTEP_TICKS).contains(&t);
+                if ok(ticks_per_command) && ok(ticks_per_frame) {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "lockstep needs ticks per command ({ticks_per_command}) and per frame \
+                         ({ticks_per_frame}) in [1, {MAX_LOCKSTEP_TICKS}]"
+                    ))
+                }
+            }
+        }
+    }
 }
 
 /// A command from the main application to the bench.

@@ -20,12 +20,7 @@ use crate::{BenchDescription, BenchEngine, CommandFrame, LinkError, Pace, RealTi
 const BLOCKING_SLICE: Duration = Duration::from_millis(50);
 /// Longest sleep between wake-ups in real time: a command is applied at most this late.
 pub const WAKE_MAX: Duration = Duration::from_micros(200);
-/// Shortest control period a real-time test may ask for.
-pub const MIN_CONTROL_PERIOD: Duration = Duration::from_millis(1);
-/// Longest control period a real-time test may ask for.
-pub const MAX_CONTROL_PERIOD: Duration = Duration::from_secs(1);
-/// Most plant ticks per lockstep command or frame.
-pub const MAX_LOCKSTEP_TICKS: u64 = 1_000_000;
+pub use crate::{MAX_CONTROL_PERIOD, MAX_LOCKSTEP_TICKS, MIN_CONTROL_PERIOD};
 
 /// How the virtual bench serves.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -456,29 +451,7 @@ impl VirtualBench {
                 "this virtual bench serves real-time tests (start it with --lockstep for lockstep)"
                     .into(),
             ),
-            Pace::RealTime { control_period } => {
-                if (MIN_CONTROL_PERIOD..=MAX_CONTROL_PERIOD).contains(&control_period) {
-                    Ok(())
-                } else {
-                    Err(format!(
-                        "control period {control_period:?} is outside [{MIN_CONTROL_PERIOD:?}, {MAX_CONTROL_PERIOD:?}]"
-                    ))
-                }
-            }
-            Pace::Lockstep {
-                ticks_per_command,
-                ticks_per_frame,
-            } => {
-                let ok = |t: u64| (1..=MAX_LOCKSTEP_TICKS).contains(&t);
-                if ok(ticks_per_command) && ok(ticks_per_frame) {
-                    Ok(())
-                } else {
-                    Err(format!(
-                        "lockstep ticks per command {ticks_per_command} and per frame {ticks_per_frame} \
-                         must lie in [1, {MAX_LOCKSTEP_TICKS}]"
-                    ))
-                }
-            }
+            _ => pace.validate(),
         }
     }
 

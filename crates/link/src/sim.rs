@@ -154,6 +154,7 @@ impl BenchLink for SimLink {
     }
 
     fn start(&mut self, pace: Pace) -> Result<(), LinkError> {
+        pace.validate().map_err(LinkError::Refused)?;
         let engine = match std::mem::replace(&mut self.state, State::Lost) {
             State::Idle(e) => e,
             other => {
@@ -168,13 +169,6 @@ impl BenchLink for SimLink {
                 ticks_per_command,
                 ticks_per_frame,
             } => {
-                if ticks_per_command == 0 || ticks_per_frame == 0 {
-                    self.state = State::Idle(engine);
-                    return Err(LinkError::Refused(format!(
-                        "lockstep needs at least one tick per command and per frame \
-                         (got {ticks_per_command} and {ticks_per_frame})"
-                    )));
-                }
                 let cap = usize::try_from(ticks_per_command / ticks_per_frame + 2)
                     .unwrap_or(usize::MAX)
                     .min(1 << 20);

@@ -301,6 +301,7 @@ impl BenchLink for UdpLink {
         if self.started.is_some() {
             return Err(LinkError::Refused("the test has already started".into()));
         }
+        pace.validate().map_err(LinkError::Refused)?;
         let t = Instant::now();
         let deadline = t + CONNECT_TIMEOUT;
         let mut next_send = t;

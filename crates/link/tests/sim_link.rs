@@ -129,7 +129,14 @@ fn a_lockstep_link_refuses_a_second_start_and_commands_before_start() {
             ticks_per_frame: 10,
         })
         .unwrap_err();
-    assert!(zero.to_string().contains("at least one tick"), "{zero}");
+    assert!(zero.to_string().contains("ticks per command (0)"), "{zero}");
+    let fast = SimLink::new(config())
+        .unwrap()
+        .start(Pace::RealTime {
+            control_period: Duration::ZERO,
+        })
+        .unwrap_err();
+    assert!(fast.to_string().contains("control period"), "{fast}");
 }
 
 fn real_time() -> Pace {

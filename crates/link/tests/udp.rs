@@ -66,7 +66,9 @@ const LOCKSTEP: Pace = Pace::Lockstep {
 };
 
 /// Drives a link in lockstep with a fixed toy law for `commands` commands; returns every frame.
+/// Sending and receiving must not allocate.
 fn drive_lockstep(link: &mut dyn BenchLink, commands: u64) -> Vec<SensorFrame> {
+    let mut allocs = 0;
     let amp = link.description().amplifier;
     link.start(LOCKSTEP).unwrap();
     let mut frames = Vec::with_capacity(2048);
@@ -77,18 +79,22 @@ fn drive_lockstep(link: &mut dyn BenchLink, commands: u64) -> Vec<SensorFrame> {
             break;
         }
         let p = if k % 3 == 0 { 8.0e6 } else { 2.0e6 };
-        link.send_command(&CommandFrame {
+        let cmd = CommandFrame {
             seq: k,
             sent_ns: 0,
             tick: last.tick,
             valve_voltage_v: amp.voltage_for(p),
             setpoints: Setpoints::straight(3000.0),
-        })
-        .unwrap();
+        };
+        allocs += allocations_during(|| link.send_command(&cmd).unwrap());
         // Frames up to the end of this command's period.
         let end = last.tick + 100;
         for _ in 0..100 {
-            let f = link.recv_sensor(Duration::from_secs(1)).unwrap().unwrap();
+            let mut got = None;
+            allocs += allocations_during(|| {
+                got = link.recv_sensor(Duration::from_secs(1)).unwrap();
+            });
+            let f = got.unwrap();
             frames.push(f);
             last = f;
             if f.tick >= end || f.status & status::STOPPED != 0 {
@@ -97,6 +103,7 @@ fn drive_lockstep(link: &mut dyn BenchLink, commands: u64) -> Vec<SensorFrame> {
         }
     }
     link.stop().unwrap();
+    assert_eq!(allocs, 0, "lockstep send/recv allocated");
     frames
 }
 
@@ -265,4 +272,53 @@ fn garbage_and_foreign_datagrams_are_counted_and_ignored() {
     let report = link.bench_report().unwrap();
     assert_eq!(report.datagrams_malformed, 5, "{report:?}");
     served.finish();
+}
+
+#[test]
+fn a_silent_rig_frees_the_bench_a_busy_bench_refuses_and_a_wrong_pace_is_refused() {
+    let _s = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let served = Served::new(ServerOptions {
+        idle_timeout: Duration::from_millis(300),
+        ..ServerOptions::default()
+    });
+    let mut link = UdpLink::connect(&served.addr, Duration::from_secs(2)).unwrap();
+    let e = link
+        .start(Pace::Lockstep {
+            ticks_per_command: 100,
+            ticks_per_frame: 10,
+        })
+        .unwrap_err();
+    assert!(
+        matches!(&e, LinkError::Refused(r) if r.contains("real-time")),
+        "{e}"
+    );
+    link.start(Pace::RealTime {
+        control_period: Duration::from_millis(10),
+    })
+    .unwrap();
+    let first = link.recv_sensor(Duration::from_secs(1)).unwrap().unwrap();
+    assert_eq!(first.seq, 0);
+    // Busy while the test runs.
+    let e = UdpLink::connect(&served.addr, Duration::from_secs(2)).unwrap_err();
+    assert!(matches!(e, LinkError::Busy { .. }), "{e}");
+    // The rig goes silent (never commands): after the watchdog and the idle timeout the bench is
+    // free again (at most 3 s of retries).
+    drop(link);
+    let mut again = None;
+    for _ in 0..30 {
+        match UdpLink::connect(&served.addr, Duration::from_millis(100)) {
+            Ok(l) => {
+                again = Some(l);
+                break;
+            }
+            Err(LinkError::Busy { .. } | LinkError::Unreachable { .. }) => {
+                std::thread::sleep(Duration::from_millis(100));
+            }
+            Err(e) => panic!("{e}"),
+        }
+    }
+    let mut again = again.expect("the bench is free again");
+    again.stop().unwrap();
+    let (_, log) = served.finish();
+    assert!(log.iter().any(|l| l.contains("Silent")), "{log:?}");
 }
