@@ -124,7 +124,6 @@ pub enum ServeEnd {
 }
 
 /// A simulated bench served over UDP.
-#[derive(Debug)]
 pub struct VirtualBench {
     socket: UdpSocket,
     template: BenchEngine,
@@ -136,6 +135,16 @@ pub struct VirtualBench {
     buf: [u8; MAX_DATAGRAM],
     control_seq: u64,
     t0: Instant,
+}
+
+impl std::fmt::Debug for VirtualBench {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("VirtualBench")
+            .field("socket", &self.socket)
+            .field("options", &self.options)
+            .field("malformed", &self.malformed)
+            .finish_non_exhaustive()
+    }
 }
 
 /// The rig being served.
@@ -214,7 +223,7 @@ impl VirtualBench {
         events: &mut dyn FnMut(ServerEvent<'_>),
     ) -> Result<ServeEnd, LinkError> {
         loop {
-            let Some(peer) = self.wait_hello(stop, events)? else {
+            let Some(peer) = self.wait_hello(stop)? else {
                 return Ok(ServeEnd::Interrupted);
             };
             events(ServerEvent::Session {
@@ -361,11 +370,7 @@ impl VirtualBench {
 
     /// Waits for a HELLO; answers WELCOME with a new session. Late STOPs of the previous session
     /// get its STOPPED again; anything else is counted as malformed.
-    fn wait_hello(
-        &mut self,
-        stop: &AtomicBool,
-        _events: &mut dyn FnMut(ServerEvent<'_>),
-    ) -> Result<Option<Peer>, LinkError> {
+    fn wait_hello(&mut self, stop: &AtomicBool) -> Result<Option<Peer>, LinkError> {
         self.set_blocking(true)?;
         loop {
             if stop.load(Ordering::Relaxed) {

@@ -33,7 +33,6 @@ pub const BLOCKING_MARGIN: Duration = Duration::from_millis(10);
 /// Datagrams from another address, of another session, malformed or of another version are
 /// counted in [`LinkStats::datagrams_malformed`] and ignored; lost, late and duplicated sensor
 /// frames are counted (see [`SeqTracker`]) and never returned.
-#[derive(Debug)]
 pub struct UdpLink {
     socket: UdpSocket,
     addr: SocketAddr,
@@ -49,6 +48,17 @@ pub struct UdpLink {
     report: Option<BenchReport>,
     blocking: bool,
     buf: [u8; MAX_DATAGRAM],
+}
+
+impl std::fmt::Debug for UdpLink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("UdpLink")
+            .field("addr", &self.addr)
+            .field("session", &self.session)
+            .field("started", &self.started)
+            .field("stats", &self.stats)
+            .finish_non_exhaustive()
+    }
 }
 
 /// What one wait for a datagram gave.
