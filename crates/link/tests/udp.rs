@@ -322,3 +322,88 @@ fn a_silent_rig_frees_the_bench_a_busy_bench_refuses_and_a_wrong_pace_is_refused
     let (_, log) = served.finish();
     assert!(log.iter().any(|l| l.contains("Silent")), "{log:?}");
 }
+
+/// A hand-made bench: answers the handshake, then sends frames out of order, twice, with a gap,
+/// plus garbage and a frame of another session.
+#[test]
+fn the_rig_counts_lost_late_duplicated_and_foreign_frames_and_never_returns_them() {
+    use absbench_link::wire::{self, Header, MAX_DATAGRAM, Message};
+    let _s = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let bench = UdpSocket::bind("127.0.0.1:0").unwrap();
+    bench
+        .set_read_timeout(Some(Duration::from_secs(2)))
+        .unwrap();
+    let addr = bench.local_addr().unwrap().to_string();
+    let description = absbench_link::BenchEngine::new(BenchConfig::default())
+        .unwrap()
+        .description()
+        .clone();
+    let fake = std::thread::spawn(move || {
+        let mut buf = [0u8; MAX_DATAGRAM];
+        let mut out = [0u8; MAX_DATAGRAM];
+        let session = 77;
+        let h = Header {
+            session,
+            ..Header::default()
+        };
+        // HELLO → WELCOME, START → STARTED (bounded: 20 datagrams at most).
+        let mut rig = None;
+        for _ in 0..20 {
+            let (n, from) = bench.recv_from(&mut buf).unwrap();
+            let reply = match wire::decode(&buf[..n]).unwrap().1 {
+                Message::Hello { nonce } => Message::Welcome {
+                    nonce,
+                    description: description.clone(),
+                },
+                Message::Start(p) => Message::Started(p),
+                _ => continue,
+            };
+            let started = matches!(reply, Message::Started(_));
+            let len = wire::encode(&h, &reply, &mut out).unwrap();
+            bench.send_to(&out[..len], from).unwrap();
+            if started {
+                rig = Some(from);
+                break;
+            }
+        }
+        let rig = rig.unwrap();
+        let frame = |seq: u64| SensorFrame {
+            seq,
+            tick: seq * 10,
+            ..SensorFrame::default()
+        };
+        for seq in [0, 1, 3, 2, 3, 5] {
+            let len = wire::encode(&h, &Message::Sensor(frame(seq)), &mut out).unwrap();
+            bench.send_to(&out[..len], rig).unwrap();
+        }
+        bench.send_to(b"garbage", rig).unwrap();
+        let other = Header { session: 78, ..h };
+        let len = wire::encode(&other, &Message::Sensor(frame(9)), &mut out).unwrap();
+        bench.send_to(&out[..len], rig).unwrap();
+        let len = wire::encode(&h, &Message::Sensor(frame(6)), &mut out).unwrap();
+        bench.send_to(&out[..len], rig).unwrap();
+    });
+    let mut link = UdpLink::connect(&addr, Duration::from_secs(2)).unwrap();
+    link.start(Pace::RealTime {
+        control_period: Duration::from_millis(10),
+    })
+    .unwrap();
+    let mut used = Vec::new();
+    for _ in 0..20 {
+        match link.recv_sensor(Duration::from_millis(500)).unwrap() {
+            Some(f) => used.push(f.seq),
+            None => break,
+        }
+        if used.last() == Some(&6) {
+            break;
+        }
+    }
+    fake.join().unwrap();
+    assert_eq!(used, [0, 1, 3, 5, 6]);
+    let s = link.stats();
+    assert_eq!(s.frames_received, 5);
+    assert_eq!(s.frames_late, 1, "{s:?}");
+    assert_eq!(s.frames_duplicated, 1, "{s:?}");
+    assert_eq!(s.frames_lost, 1, "{s:?}");
+    assert_eq!(s.datagrams_malformed, 2, "{s:?}");
+}

@@ -306,6 +306,51 @@ proptest! {
     }
 }
 
+proptest! {
+    /// Frames 0..n with some dropped, some duplicated and neighbours swapped: every number up to
+    /// the newest is used, late or lost, exactly once; the used ones rise.
+    #[test]
+    fn sequence_tracking_accounts_for_every_frame(
+        n in 1u64..300,
+        ops in prop::collection::vec(0u8..8, 300),
+    ) {
+        use absbench_link::{LinkStats, SeqTracker};
+        let mut seqs = Vec::new();
+        for (i, op) in (0..n).zip(&ops) {
+            match op {
+                0 => {}                              // dropped
+                1 => { seqs.push(i); seqs.push(i) }  // duplicated
+                _ => seqs.push(i),
+            }
+        }
+        for (k, op) in ops.iter().enumerate() {
+            if *op == 2 && k + 1 < seqs.len() {
+                seqs.swap(k, k + 1);                 // reordered
+            }
+        }
+        let mut t = SeqTracker::new();
+        let mut s = LinkStats::default();
+        let mut used = Vec::new();
+        for &q in &seqs {
+            if t.observe(q, &mut s) {
+                used.push(q);
+            }
+        }
+        prop_assert!(used.windows(2).all(|w| w[0] < w[1]));
+        let distinct = {
+            let mut d = seqs.clone();
+            d.sort_unstable();
+            d.dedup();
+            d.len() as u64
+        };
+        if let Some(newest) = t.newest() {
+            prop_assert_eq!(s.frames_received + s.frames_late + s.frames_lost, newest + 1);
+        }
+        prop_assert_eq!(s.frames_received + s.frames_late, distinct);
+        prop_assert_eq!(s.frames_duplicated, seqs.len() as u64 - distinct);
+    }
+}
+
 #[test]
 fn decoding_and_encoding_a_sensor_frame_allocate_nothing() {
     let f = SensorFrame {
