@@ -7,12 +7,28 @@
 //! movement setpoints) and sensor frames in ([`SensorFrame`]: what a real bench's sensors give).
 //! Every frame carries a sequence number and a timestamp; a link counts what it lost, what came
 //! late, twice or out of order ([`LinkStats`]).
+//!
+//! The links: [`SimLink`] (the simulated bench in the same process, lockstep or real time) and
+//! [`UdpLink`] (a bench over UDP, `docs/wire-protocol.md`); [`VirtualBench`] is the bench's side of
+//! the protocol. Both simulated benches step the same [`BenchEngine`], in real time through the
+//! same [`RealTimeStepper`].
 
 use std::time::Duration;
 
 pub mod engine;
+pub mod realtime;
+pub mod seq;
+pub mod server;
+pub mod sim;
+pub mod udp;
+pub mod wire;
 
 pub use engine::BenchEngine;
+pub use realtime::RealTimeStepper;
+pub use seq::SeqTracker;
+pub use server::{ServerOptions, VirtualBench};
+pub use sim::SimLink;
+pub use udp::UdpLink;
 
 use absbench_plant::{BenchLimits, BenchState, Setpoints, ValveAmplifier};
 
@@ -40,8 +56,12 @@ pub struct BenchDescription {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Pace {
     /// The bench steps itself against the wall clock and streams sensor frames every
-    /// `sensor_period_s`.
-    RealTime,
+    /// `sensor_period_s`. Its watchdog releases the valve and holds the actuators when no command
+    /// came for 3 control periods.
+    RealTime {
+        /// The main application's control period (the watchdog's unit).
+        control_period: Duration,
+    },
     /// The bench advances only when told: on each command frame it steps `ticks_per_command`
     /// plant ticks, sending a sensor frame every `ticks_per_frame` ticks, the last one at the end.
     Lockstep {
@@ -50,6 +70,51 @@ pub enum Pace {
         /// Plant ticks per sensor frame (the record interval).
         ticks_per_frame: u64,
     },
+}
+
+/// Shortest control period a real-time test may ask for.
+pub const MIN_CONTROL_PERIOD: Duration = Duration::from_millis(1);
+/// Longest control period a real-time test may ask for.
+pub const MAX_CONTROL_PERIOD: Duration = Duration::from_secs(1);
+/// Most plant ticks per lockstep command or frame.
+pub const MAX_LOCKSTEP_TICKS: u64 = 1_000_000;
+
+impl Pace {
+    /// Checks the pace's parameters: a control period in [`MIN_CONTROL_PERIOD`,
+    /// `MAX_CONTROL_PERIOD`], lockstep ticks per command and per frame in [1,
+    /// `MAX_LOCKSTEP_TICKS`].
+    ///
+    /// # Errors
+    ///
+    /// A sentence naming the parameter, its value and the range.
+    pub fn validate(&self) -> Result<(), String> {
+        match *self {
+            Pace::RealTime { control_period } => {
+                if (MIN_CONTROL_PERIOD..=MAX_CONTROL_PERIOD).contains(&control_period) {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "control period {control_period:?} is outside \
+                         [{MIN_CONTROL_PERIOD:?}, {MAX_CONTROL_PERIOD:?}]"
+                    ))
+                }
+            }
+            Pace::Lockstep {
+                ticks_per_command,
+                ticks_per_frame,
+            } => {
+                let ok = |t: u64| (1..=MAX_LOCKSTEP_TICKS).contains(&t);
+                if ok(ticks_per_command) && ok(ticks_per_frame) {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "lockstep needs ticks per command ({ticks_per_command}) and per frame \
+                         ({ticks_per_frame}) in [1, {MAX_LOCKSTEP_TICKS}]"
+                    ))
+                }
+            }
+        }
+    }
 }
 
 /// A command from the main application to the bench.
@@ -132,6 +197,9 @@ pub struct LinkStats {
     pub commands_sent: u64,
 }
 
+/// Control periods without a command after which a bench's watchdog releases the valve.
+pub const WATCHDOG_PERIODS: u32 = 3;
+
 /// Errors of a link.
 #[non_exhaustive]
 #[derive(Debug, thiserror::Error)]
@@ -143,6 +211,14 @@ pub enum LinkError {
         addr: String,
         /// How long the link waited.
         waited: Duration,
+    },
+    /// The bench's address does not parse or resolve.
+    #[error("bench address `{addr}`: {reason}")]
+    BadAddress {
+        /// The address as given.
+        addr: String,
+        /// What is wrong.
+        reason: String,
     },
     /// The bench is running another test.
     #[error("the bench at {addr} is busy with another test")]
