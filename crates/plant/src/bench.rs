@@ -3,7 +3,8 @@
 use crate::amplifier::ValveAmplifier;
 use crate::brake::{Actuator, BrakeModel};
 use crate::error::PlantError;
-use crate::friction::Road;
+use crate::friction::combined::Coeffs;
+use crate::friction::{Road, TYRE};
 use crate::limits::bounds;
 use crate::movement::{MovementActuators, MovementParams, Setpoints};
 use crate::params::{BenchParams, Integrator};
@@ -23,6 +24,28 @@ const RK4_STABLE_LAMBDA_H: f64 = 2.5;
 
 /// Upper bound on RK4 sub-steps per plant step.
 const RK4_MAX_SUBSTEPS: f64 = 256.0;
+
+/// The combined-slip model at belt speed `v` and wheel speed `w`: the wheel-frame slip
+/// κ = slip(v·cos α, ω, re) (today's guard with `Vx` for `v`), the lateral slip
+/// sy = v·sin α / max(v·cos α, v_min), and the force coefficients.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn combined_at(
+    surface: &SurfaceSchedule,
+    at: SurfacePoint,
+    v: f64,
+    w: f64,
+    re: f64,
+    sin_alpha: f64,
+    cos_alpha: f64,
+    gamma: f64,
+    lf: f64,
+) -> (f64, Coeffs) {
+    let vx = v * cos_alpha;
+    let kappa = slip(vx, w, re);
+    let sy = v * sin_alpha / vx.max(SLIP_SPEED_FLOOR_MPS);
+    (kappa, surface.coeffs(at, kappa, sy, gamma, lf, &TYRE))
+}
 
 /// `max(x, 0)` that keeps a NaN a NaN (`f64::max` would turn it into 0 and hide it).
 #[inline]
@@ -243,6 +266,15 @@ pub struct Bench {
     /// Whether pad friction or surface change over the run (otherwise their values are set once at
     /// construction and the step skips their look-ups).
     time_varying: bool,
+    /// The tyre's load factor λ(Fz) on the friction level (exactly 1 at the nominal load).
+    load_factor: f64,
+    /// `sin α`, `cos α` of the slip angle's actual position.
+    sin_alpha: f64,
+    cos_alpha: f64,
+    /// Whether α = γ = 0 exactly: the longitudinal path, bit for bit the longitudinal-only model.
+    straight: bool,
+    /// The peak µ* of the surface under the wheel before the load factor.
+    surface_peak_mu: f64,
     /// The first quantity that went non-finite (sticky; `None` while everything is finite).
     non_finite: Option<NonFinite>,
 }
@@ -293,10 +325,15 @@ impl Bench {
             time_varying: !(config.pad_friction.is_constant()
                 && config.surface.segments().len() == 1),
             non_finite: None,
+            load_factor: 1.0,
+            sin_alpha: 0.0,
+            cos_alpha: 1.0,
+            straight: true,
+            surface_peak_mu: 0.0,
             cfg: config,
         };
-        bench.update_movement();
         bench.update_inputs(0.0);
+        bench.update_movement();
         bench.update_derived(0.0);
         bench.check_finite();
         bench
@@ -352,11 +389,21 @@ impl Bench {
     }
 
     /// The lateral force the tire would give now with the wheel rolling freely (no longitudinal
-    /// slip), at the same slip angle, camber, load and surface, N: the reference of the side force
-    /// kept while braking. The longitudinal-only model gives no side force: 0.
+    /// slip, κ = 0), at the same slip angle (lateral slip tan α), camber, load and surface, N: the
+    /// reference of the side force kept while braking. 0 at α = γ = 0. No allocation.
     #[must_use]
     pub fn free_rolling_lateral_force_n(&self) -> f64 {
-        0.0
+        let st = &self.state;
+        let at = SurfacePoint {
+            index: st.segment,
+            weight: st.surface_weight,
+        };
+        let sy = self.sin_alpha / self.cos_alpha;
+        let c =
+            self.cfg
+                .surface
+                .coeffs(at, 0.0, sy, st.movement.camber_rad, self.load_factor, &TYRE);
+        c.mu_y * st.normal_load_n
     }
 
     /// The true state (for traces and metrics).
@@ -478,7 +525,8 @@ impl Bench {
         let all_finite = (st.belt_speed_mps * 0.0
             + st.wheel_omega_rad_s * 0.0
             + self.mu_slope * 0.0
-            + st.tire_force_n * 0.0)
+            + st.tire_force_n * 0.0
+            + st.lateral_force_n * 0.0)
             == 0.0;
         if !all_finite && self.non_finite.is_none() {
             self.non_finite = Some(self.first_non_finite());
@@ -498,6 +546,7 @@ impl Bench {
             ("mu", st.mu),
             ("mu_slope", self.mu_slope),
             ("tire_force_n", st.tire_force_n),
+            ("lateral_force_n", st.lateral_force_n),
         ];
         let (quantity, value) = candidates
             .into_iter()
@@ -522,12 +571,43 @@ impl Bench {
             index: st.segment,
             weight: st.surface_weight,
         };
-        st.slip = slip(st.belt_speed_mps, st.wheel_omega_rad_s, p.rolling_radius_m);
-        let (mu, slope) = self.cfg.surface.mu_and_slope(at, st.slip);
-        st.mu = mu;
-        self.mu_slope = slope;
-        st.tire_force_n = mu * st.normal_load_n;
-        st.belt_decel_mps2 = st.tire_force_n * self.belt_gain_m_per_kg;
+        let lf = self.load_factor;
+        if self.straight {
+            // The longitudinal path (α = γ = 0): Fx = λ·µ(s)·Fz, no side force.
+            st.slip = slip(st.belt_speed_mps, st.wheel_omega_rad_s, p.rolling_radius_m);
+            let (mu, slope) = self.cfg.surface.mu_and_slope(at, st.slip);
+            st.mu = mu * lf;
+            self.mu_slope = slope * lf;
+            st.tire_force_n = st.mu * st.normal_load_n;
+            st.belt_decel_mps2 = st.tire_force_n * self.belt_gain_m_per_kg;
+            st.lateral_force_n = 0.0;
+            st.aligning_moment_nm = 0.0;
+            st.mu_y = 0.0;
+        } else {
+            let (kappa, c) = combined_at(
+                &self.cfg.surface,
+                at,
+                st.belt_speed_mps,
+                st.wheel_omega_rad_s,
+                p.rolling_radius_m,
+                self.sin_alpha,
+                self.cos_alpha,
+                st.movement.camber_rad,
+                lf,
+            );
+            let fz = st.normal_load_n;
+            st.slip = kappa;
+            st.mu = c.mu_x;
+            self.mu_slope = c.dmu_x;
+            st.tire_force_n = c.mu_x * fz;
+            st.lateral_force_n = c.mu_y * fz;
+            st.aligning_moment_nm = c.mz_m * fz;
+            st.mu_y = c.mu_y;
+            // The belt is slowed by the tyre force along its direction.
+            let belt_force_n =
+                st.tire_force_n * self.cos_alpha + st.lateral_force_n * self.sin_alpha;
+            st.belt_decel_mps2 = belt_force_n * self.belt_gain_m_per_kg;
+        }
         st.brake_torque_nm = p.brake_gain_nm_per_pa * st.pad_friction * st.caliper_pressure_pa;
     }
 
@@ -537,6 +617,11 @@ impl Bench {
         st.movement = self.movers.positions();
         st.movement_setpoints = self.movers.setpoints();
         st.normal_load_n = st.movement.normal_load_n;
+        self.load_factor = TYRE.load_factor(st.normal_load_n);
+        st.peak_mu = self.surface_peak_mu * self.load_factor;
+        let alpha = st.movement.slip_angle_rad;
+        (self.sin_alpha, self.cos_alpha) = alpha.sin_cos();
+        self.straight = alpha == 0.0 && st.movement.camber_rad == 0.0;
     }
 
     /// Looks up the Table I inputs at `t_s`: pad friction, surface segment and its peak.
@@ -546,7 +631,8 @@ impl Bench {
         let at = self.cfg.surface.locate(t_s, st.belt_distance_m);
         st.segment = at.index;
         st.surface_weight = at.weight;
-        (st.peak_slip, st.peak_mu) = self.cfg.surface.peak(at);
+        (st.peak_slip, self.surface_peak_mu) = self.cfg.surface.peak(at);
+        st.peak_mu = self.surface_peak_mu * self.load_factor;
     }
 
     /// Linearly implicit Euler on ω (through dFx/dω = −Fz·re·µ'(s)/v), explicit Euler on v.
@@ -556,16 +642,26 @@ impl Bench {
         let re = p.rolling_radius_m;
         let fx = self.state.mu * fz;
         let tire_torque = fx * re;
+        // The slip's denominator: v on the longitudinal path, max(v·cos α, v_min) otherwise.
+        let vx = if self.straight {
+            v0
+        } else {
+            v0 * self.cos_alpha
+        };
         let w1 = if w0 <= 0.0 && tire_torque <= tb {
             // Static friction of the brake holds the locked wheel.
             0.0
         } else {
             let f = (tire_torque - tb) / p.wheel_inertia_kg_m2;
             let k = fz * re * re * self.mu_slope
-                / (p.wheel_inertia_kg_m2 * v0.max(SLIP_SPEED_FLOOR_MPS));
+                / (p.wheel_inertia_kg_m2 * vx.max(SLIP_SPEED_FLOOR_MPS));
             at_least_zero(w0 + dt * f / (1.0 + dt * at_least_zero(k)))
         };
-        let v1 = at_least_zero(v0 - dt * self.belt_gain_m_per_kg * fx);
+        let v1 = if self.straight {
+            at_least_zero(v0 - dt * self.belt_gain_m_per_kg * fx)
+        } else {
+            at_least_zero(v0 - dt * self.state.belt_decel_mps2)
+        };
         (v1, w1)
     }
 
@@ -577,19 +673,30 @@ impl Bench {
         let iw = p.wheel_inertia_kg_m2;
         let gain = self.belt_gain_m_per_kg;
         let surface = &self.cfg.surface;
+        let lf = self.load_factor;
+        let (straight, sa, ca) = (self.straight, self.sin_alpha, self.cos_alpha);
+        let gamma = self.state.movement.camber_rad;
         let deriv = |v: f64, w: f64| -> (f64, f64) {
             let v = at_least_zero(v);
             let w = at_least_zero(w);
-            let (mu, _) = surface.mu_and_slope(at, slip(v, w, re));
-            let fx = mu * fz;
+            let (fx, belt_force) = if straight {
+                let (mu, _) = surface.mu_and_slope(at, slip(v, w, re));
+                let fx = mu * lf * fz;
+                (fx, fx)
+            } else {
+                let (_, c) = combined_at(surface, at, v, w, re, sa, ca, gamma, lf);
+                let (fx, fy) = (c.mu_x * fz, c.mu_y * fz);
+                (fx, fx * ca + fy * sa)
+            };
             let dw = if w <= 0.0 && fx * re <= tb {
                 0.0
             } else {
                 (fx * re - tb) / iw
             };
-            (-gain * fx, dw)
+            (-gain * belt_force, dw)
         };
-        let lambda = fz * re * re * surface.max_slope() / (iw * v0.max(SLIP_SPEED_FLOOR_MPS));
+        let lambda =
+            fz * re * re * surface.max_slope() * lf / (iw * (v0 * ca).max(SLIP_SPEED_FLOOR_MPS));
         let n = (p.dt_s * lambda / RK4_STABLE_LAMBDA_H)
             .ceil()
             .clamp(1.0, RK4_MAX_SUBSTEPS);

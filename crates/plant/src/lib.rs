@@ -54,7 +54,10 @@ pub use bench::{Bench, BenchConfig, BenchState, NonFinite, STANDSTILL_MPS, StepO
 pub use brake::{BrakeModel, HydraulicParams};
 pub use error::PlantError;
 pub use fmt::{FmtNum, fmt_num};
-pub use friction::{FrictionCurve, MAX_MU, Road, TabulatedCurve};
+pub use friction::{
+    FrictionCurve, MAX_MU, Road, TYRE, TabulatedCurve, TyreError, TyreForces, TyreInputs,
+    TyreParams,
+};
 pub use limits::{BenchLimits, LimitError, Range};
 pub use movement::{
     MovementActuators, MovementAxis, MovementParams, MovementProgram, MovementSchedule, Setpoints,

@@ -4,9 +4,14 @@
 //! Every curve is defined for braking slip `s ∈ [0, 1]` (see [`absbench_core::conventions`]). Outside
 //! that range the curve is extended oddly, `µ(−s) = −µ(s)` (a wheel faster than the belt is driven
 //! forward), and held constant beyond `|s| = 1`.
+//!
+//! With a slip angle, camber or a non-nominal load the bench uses the combined-slip model of
+//! [`combined`] ([`FrictionCurve::combined`], [`crate::SurfaceSchedule::combined`]).
 
+pub mod combined;
 mod tabulated;
 
+pub use combined::{TYRE, TyreError, TyreForces, TyreInputs, TyreParams};
 pub use tabulated::TabulatedCurve;
 
 use crate::error::{PlantError, in_range};
