@@ -35,8 +35,11 @@
 //!   `G = cos(atan(B_G·x)) = 1/√(1 + (B_G·x)²)`:
 //!   `Fx = Gxα·µx0(κ)·Fz`, `Gxα = G(B_xα, sy)`, `B_xα = r_Bx1·cos(atan(r_Bx2·κ))`;
 //!   `Fy = Gyκ·(µy0(sy) + camber)·Fz`, `Gyκ = G(B_yκ, κ)`, `B_yκ = r_By1·cos(atan(r_By2·sy))`;
-//!   `r_Bx1 = 13`, `r_Bx2 = 9.7`, `r_By1 = 10.6`, `r_By2 = 7.8` (design choice: of the order of
-//!   the passenger-car example values in that section; we do not claim them as a measured set).
+//!   `r_Bx1 = 13`, `r_Bx2 = 9.7`, `r_By1 = 25`, `r_By2 = 16` (design choice, not a measured set:
+//!   `r_Bx` of the order of passenger-car example values; `r_By` chosen larger so that a locked
+//!   wheel's force points along the sliding direction, within 1° on the dry preset and 6° on the
+//!   others for |α| ≤ 15°, and the side force at the longitudinal peak is about what the friction
+//!   circle leaves).
 //!   Aligning moment through a pneumatic trail: `Mz = t·Gyκ·µy0·Fz`,
 //!   `t = t0·cos(Ct·atan(Bt·sy))`, `t0 = 0.035 m`, `Ct = 1.2`, `Bt = 10` (design choice: a
 //!   passenger-car trail that shrinks with the slip angle and turns slightly negative at full
@@ -78,9 +81,9 @@ pub struct TyreParams {
     pub r_bx1: f64,
     /// Pacejka weighting `r_Bx2` (9.7).
     pub r_bx2: f64,
-    /// Pacejka weighting `r_By1` (10.6).
+    /// Pacejka weighting `r_By1` (25).
     pub r_by1: f64,
-    /// Pacejka weighting `r_By2` (7.8).
+    /// Pacejka weighting `r_By2` (16).
     pub r_by2: f64,
     /// Pneumatic trail at zero slip angle t0, m (0.035).
     pub trail_m: f64,
@@ -99,8 +102,8 @@ pub const TYRE: TyreParams = TyreParams {
     pacejka_cy: 1.3,
     r_bx1: 13.0,
     r_bx2: 9.7,
-    r_by1: 10.6,
-    r_by2: 7.8,
+    r_by1: 25.0,
+    r_by2: 16.0,
     trail_m: 0.035,
     trail_c: 1.2,
     trail_b: 10.0,
