@@ -1,7 +1,8 @@
 //! Plant benchmarks: one plant step, and a 10-s braking run at maximum pressure without control.
 
 use absbench_plant::{
-    Bench, BenchConfig, BrakeModel, Integrator, Road, SensorParams, StepOutcome, SurfaceSchedule,
+    Bench, BenchConfig, BrakeModel, Integrator, Road, SensorParams, Setpoints, StepOutcome,
+    SurfaceSchedule,
 };
 use criterion::{Criterion, criterion_main};
 use std::hint::black_box;
@@ -56,9 +57,47 @@ fn benches(c: &mut Criterion) {
         "plant_step_rk4_hydraulic_sensors",
         config(Integrator::Rk4, false, Road::DryAsphalt),
     );
+    // The combined-slip tyre model: slip angle 4°, camber 1° (the straight cases above take the
+    // longitudinal path).
+    let cornering = |mut c: BenchConfig| {
+        c.initial_setpoints = Setpoints {
+            slip_angle_rad: 4.0_f64.to_radians(),
+            camber_rad: 1.0_f64.to_radians(),
+            ..c.initial_setpoints
+        };
+        c
+    };
+    one_step(
+        c,
+        "plant_step_semi_implicit_ideal_combined",
+        cornering(config(
+            Integrator::SemiImplicitEuler,
+            true,
+            Road::DryAsphalt,
+        )),
+    );
+    one_step(
+        c,
+        "plant_step_semi_implicit_hydraulic_sensors_combined",
+        cornering(config(
+            Integrator::SemiImplicitEuler,
+            false,
+            Road::DryAsphalt,
+        )),
+    );
+    one_step(
+        c,
+        "plant_step_rk4_hydraulic_sensors_combined",
+        cornering(config(Integrator::Rk4, false, Road::DryAsphalt)),
+    );
     let mut pacejka = config(Integrator::SemiImplicitEuler, false, Road::DryAsphalt);
     pacejka.surface = SurfaceSchedule::constant(Road::DryAsphalt.pacejka().expect("preset"));
-    one_step(c, "plant_step_semi_implicit_pacejka", pacejka);
+    one_step(c, "plant_step_semi_implicit_pacejka", pacejka.clone());
+    one_step(
+        c,
+        "plant_step_semi_implicit_pacejka_combined",
+        cornering(pacejka),
+    );
 
     // A 10-s run at maximum pressure, no control: 100 000 steps at 1e-4 s on snow (the locked wheel
     // is still sliding at 10 s), with a measurement every 10 ms as a controller would take.

@@ -169,7 +169,8 @@ pub enum StepOutcome {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NonFinite {
     /// The quantity, named like the [`BenchState`] field: `belt_speed_mps`, `wheel_omega_rad_s`,
-    /// `slip`, `mu`, `mu_slope` (dµ/ds, used by the integrator) or `tire_force_n`.
+    /// `slip`, `mu`, `mu_slope` (dµ/ds, used by the integrator), `tire_force_n` or
+    /// `lateral_force_n`.
     pub quantity: &'static str,
     /// Simulated time of the state that holds it, s.
     pub t_s: f64,
@@ -202,11 +203,13 @@ pub struct BenchState {
     pub wheel_omega_rad_s: f64,
     /// Wheel angle since the start, rad.
     pub wheel_angle_rad: f64,
-    /// Slip s by eq. 1 with the low-speed guard (dimensionless).
+    /// Slip s by eq. 1 with the low-speed guard (dimensionless); with a slip angle, the wheel-frame
+    /// slip κ (eq. 1 with `v·cos α` for v).
     pub slip: f64,
-    /// Friction coefficient µ(s) in use (dimensionless).
+    /// Friction coefficient in use, Fx/Fz (dimensionless): λ(Fz)·µ(s) on the straight path.
     pub mu: f64,
-    /// Peak µ* of the surface under the wheel (during a ramp: of the blended curve).
+    /// Peak µ* of the surface under the wheel (during a ramp: of the blended curve), times the
+    /// tyre's load factor λ(Fz) (1 at the nominal load).
     pub peak_mu: f64,
     /// Slip s* at that peak.
     pub peak_slip: f64,
@@ -216,9 +219,10 @@ pub struct BenchState {
     pub caliper_pressure_pa: f64,
     /// Brake torque TB = KB·pad·PB, N·m.
     pub brake_torque_nm: f64,
-    /// Longitudinal tire force Fx = µ·Fz, N.
+    /// Longitudinal tire force Fx = µ·Fz in the wheel frame, N.
     pub tire_force_n: f64,
-    /// Belt deceleration Fx·RT²/IB, m/s².
+    /// Belt deceleration F_belt·RT²/IB, m/s², with the tyre force along the belt
+    /// `F_belt = Fx·cos α + Fy·sin α` (Fx when α = 0).
     pub belt_decel_mps2: f64,
     /// Vertical load Fz, N (the vertical actuator's position: `movement.normal_load_n`).
     pub normal_load_n: f64,
@@ -253,6 +257,20 @@ pub struct BenchState {
 /// Paper eq. 2–3 with TM = 0 (see [`BenchParams`]). A locked wheel (ω = 0 and TB ≥ Fx·re) stays
 /// locked: the brake's static friction holds it, and slip is 1. ω ≥ 0 always. Sign conventions:
 /// [`absbench_core::conventions`].
+///
+/// The tyre: with the slip angle α and camber γ (the actuators' actual positions) both exactly 0
+/// the bench takes the longitudinal path, `Fx = λ(Fz)·µ(s)·Fz` with no side force (λ, the load
+/// factor, is exactly 1 at the nominal 3200 N, so that path is bit for bit the longitudinal-only
+/// model there). Otherwise it evaluates the combined-slip model of [`crate::friction::combined`]:
+/// the wheel-frame speed `Vx = v·cos α` gives the slip κ (today's guard with Vx for v), the lateral
+/// slip is `v·sin α / max(Vx, 0.1 m/s)`, and the model gives Fx (wheel frame), Fy and Mz. The wheel
+/// equation is unchanged with that Fx; **the belt is slowed by the tyre force along the belt's
+/// direction**, `F_belt = Fx·cos α + Fy·sin α`, so a cornering tyre drags the belt even without
+/// braking (induced drag). `BenchState::tire_force_n` stays Fx and `mu` stays Fx/Fz;
+/// `lateral_force_n`, `aligning_moment_nm`, `mu_y` hold Fy, Mz, Fy/Fz; `belt_decel_mps2` comes from
+/// F_belt. α, γ and Fz are held over a step. Semi-implicit Euler takes its stiffness from
+/// ∂Fx/∂κ (exact for the resultant form, without the weighting function's own κ-dependence for
+/// Pacejka); RK4 evaluates the combined model at every stage.
 #[derive(Debug, Clone)]
 pub struct Bench {
     cfg: BenchConfig,
@@ -415,7 +433,8 @@ impl Bench {
     /// The first state quantity that went non-finite, with its time and value; `None` while every
     /// quantity is finite. Sticky: set by the [`Bench::step`] where it happens (then that step and
     /// every later one return [`StepOutcome::NonFinite`]), cleared only by [`Bench::reset`].
-    /// Checked every step: belt and wheel speed, slip, µ, dµ/ds and the tire force.
+    /// Checked every step: belt and wheel speed, slip, µ, dµ/ds, the tire force and the lateral
+    /// force.
     #[must_use]
     pub fn non_finite(&self) -> Option<NonFinite> {
         self.non_finite
