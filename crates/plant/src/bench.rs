@@ -599,9 +599,7 @@ impl Bench {
             self.mu_slope = slope * lf;
             st.tire_force_n = st.mu * st.normal_load_n;
             st.belt_decel_mps2 = st.tire_force_n * self.belt_gain_m_per_kg;
-            st.lateral_force_n = 0.0;
-            st.aligning_moment_nm = 0.0;
-            st.mu_y = 0.0;
+            // Fy, Mz and µy are 0 here: set so when the path was entered (`update_movement`).
         } else {
             let (kappa, c) = combined_at(
                 &self.cfg.surface,
@@ -641,6 +639,11 @@ impl Bench {
         let alpha = st.movement.slip_angle_rad;
         (self.sin_alpha, self.cos_alpha) = alpha.sin_cos();
         self.straight = alpha == 0.0 && st.movement.camber_rad == 0.0;
+        if self.straight {
+            st.lateral_force_n = 0.0;
+            st.aligning_moment_nm = 0.0;
+            st.mu_y = 0.0;
+        }
     }
 
     /// Looks up the Table I inputs at `t_s`: pad friction, surface segment and its peak.
@@ -690,29 +693,16 @@ impl Bench {
         let p = &self.cfg.params;
         let re = p.rolling_radius_m;
         let iw = p.wheel_inertia_kg_m2;
-        let gain = self.belt_gain_m_per_kg;
         let surface = &self.cfg.surface;
         let lf = self.load_factor;
-        let (straight, sa, ca) = (self.straight, self.sin_alpha, self.cos_alpha);
-        let gamma = self.state.movement.camber_rad;
-        let deriv = |v: f64, w: f64| -> (f64, f64) {
-            let v = at_least_zero(v);
-            let w = at_least_zero(w);
-            let (fx, belt_force) = if straight {
-                let (mu, _) = surface.mu_and_slope(at, slip(v, w, re));
-                let fx = mu * lf * fz;
-                (fx, fx)
-            } else {
-                let (_, c) = combined_at(surface, at, v, w, re, sa, ca, gamma, lf);
-                let (fx, fy) = (c.mu_x * fz, c.mu_y * fz);
-                (fx, fx * ca + fy * sa)
-            };
-            let dw = if w <= 0.0 && fx * re <= tb {
+        let (sa, ca) = (self.sin_alpha, self.cos_alpha);
+        // The wheel's angular acceleration under the tyre force `fx` (the locked wheel held).
+        let wheel = move |w: f64, fx: f64| {
+            if w <= 0.0 && fx * re <= tb {
                 0.0
             } else {
                 (fx * re - tb) / iw
-            };
-            (-gain * belt_force, dw)
+            }
         };
         let lambda =
             fz * re * re * surface.max_slope() * lf / (iw * (v0 * ca).max(SLIP_SPEED_FLOOR_MPS));
@@ -720,17 +710,48 @@ impl Bench {
             .ceil()
             .clamp(1.0, RK4_MAX_SUBSTEPS);
         let h = p.dt_s / n;
-        let (mut v, mut w) = (v0, w0);
-        for _ in 0..n as u32 {
-            let (a1, b1) = deriv(v, w);
-            let (a2, b2) = deriv(v + 0.5 * h * a1, w + 0.5 * h * b1);
-            let (a3, b3) = deriv(v + 0.5 * h * a2, w + 0.5 * h * b2);
-            let (a4, b4) = deriv(v + h * a3, w + h * b3);
-            v = at_least_zero(v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4));
-            w = at_least_zero(w + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4));
+        let gain = self.belt_gain_m_per_kg;
+        // Two monomorphic loops: the straight one is the longitudinal-only model's, unchanged.
+        if self.straight {
+            rk4_steps(v0, w0, h, n as u32, |v: f64, w: f64| {
+                let v = at_least_zero(v);
+                let w = at_least_zero(w);
+                let (mu, _) = surface.mu_and_slope(at, slip(v, w, re));
+                let fx = mu * lf * fz;
+                (-gain * fx, wheel(w, fx))
+            })
+        } else {
+            let gamma = self.state.movement.camber_rad;
+            rk4_steps(v0, w0, h, n as u32, |v: f64, w: f64| {
+                let v = at_least_zero(v);
+                let w = at_least_zero(w);
+                let (_, c) = combined_at(surface, at, v, w, re, sa, ca, gamma, lf);
+                let (fx, fy) = (c.mu_x * fz, c.mu_y * fz);
+                (-gain * (fx * ca + fy * sa), wheel(w, fx))
+            })
         }
-        (v, w)
     }
+}
+
+/// `n` classic RK4 steps of size `h` on (v, ω) with the derivative `deriv`, floored at 0.
+#[inline(always)]
+fn rk4_steps(
+    v0: f64,
+    w0: f64,
+    h: f64,
+    n: u32,
+    deriv: impl Fn(f64, f64) -> (f64, f64),
+) -> (f64, f64) {
+    let (mut v, mut w) = (v0, w0);
+    for _ in 0..n {
+        let (a1, b1) = deriv(v, w);
+        let (a2, b2) = deriv(v + 0.5 * h * a1, w + 0.5 * h * b1);
+        let (a3, b3) = deriv(v + 0.5 * h * a2, w + 0.5 * h * b2);
+        let (a4, b4) = deriv(v + h * a3, w + h * b3);
+        v = at_least_zero(v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4));
+        w = at_least_zero(w + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4));
+    }
+    (v, w)
 }
 
 #[cfg(test)]
@@ -788,6 +809,52 @@ mod tests {
             b.reset();
             assert_eq!(b.non_finite(), None);
         }
+    }
+
+    #[test]
+    fn a_nan_on_the_combined_path_is_flagged_too() {
+        for integrator in [Integrator::SemiImplicitEuler, Integrator::Rk4] {
+            let mut b = poisoned(integrator);
+            b.set_setpoints(&Setpoints {
+                slip_angle_rad: 0.05,
+                camber_rad: 0.01,
+                ..Setpoints::straight(3200.0)
+            });
+            let mut outcome = StepOutcome::Running;
+            for _ in 0..1000 {
+                outcome = b.step(2.0e6);
+                if outcome != StepOutcome::Running {
+                    break;
+                }
+            }
+            assert!(!b.straight, "{integrator:?}");
+            assert_eq!(outcome, StepOutcome::NonFinite, "{integrator:?}");
+            let nf = b.non_finite().expect("flagged");
+            assert_eq!(nf.quantity, "mu", "{integrator:?}");
+            assert!((nf.t_s - 0.05).abs() < 1e-12, "{}", nf.t_s);
+            assert!(b.state().lateral_force_n.is_nan());
+        }
+    }
+
+    #[test]
+    fn back_on_the_straight_path_the_side_force_is_zero() {
+        let mut config = BenchConfig::default();
+        config.initial_setpoints.slip_angle_rad = 0.05;
+        let mut b = Bench::new(config).unwrap();
+        b.step(0.0);
+        assert!(!b.straight && b.state().lateral_force_n > 0.0);
+        // The actuators back at α = 0 exactly (as after they settle there).
+        let p = b.cfg.params;
+        let straight = Setpoints::straight(p.normal_load_n);
+        b.movers = MovementActuators::new(&b.cfg.movement, &p.limits, straight, p.dt_s);
+        b.update_movement();
+        b.update_derived(b.t_s());
+        let st = b.state();
+        assert!(b.straight);
+        assert_eq!(
+            (st.lateral_force_n, st.aligning_moment_nm, st.mu_y),
+            (0.0, 0.0, 0.0)
+        );
     }
 
     #[test]
