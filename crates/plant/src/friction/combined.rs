@@ -14,9 +14,10 @@
 //! - **Load sensitivity** (every curve): the friction level is scaled by
 //!   `λ(Fz) = max(1 + p_dx2·dfz, 0.1)`, `dfz = (Fz − Fz0)/Fz0`, `Fz0` = 3200 N
 //!   ([`absbench_core::nominal::NORMAL_LOAD_N`]), `p_dx2 = −0.1`. At `Fz0` the factor is exactly 1.
-//!   The form is that of Pacejka's Magic Formula (`µ = p_Dx1·(1 + p_Dx2·dfz)`, Pacejka, "Tire and
-//!   Vehicle Dynamics", 3rd ed., 2012, ch. 4); the value −0.1 is a design choice (a moderate fall of
-//!   the peak with load), as is the floor 0.1 (reached only above 32 kN).
+//!   A linear fall with `dfz` as in the Magic Formula's friction coefficient (`µx = p_Dx1 +
+//!   p_Dx2·dfz`, Pacejka, "Tire and Vehicle Dynamics", 3rd ed., 2012, ch. 4), here relative to the
+//!   curve's own level; the value −0.1 is a design choice (a moderate fall of the peak with load),
+//!   as is the floor 0.1 (reached only above 32 kN).
 //! - **Burckhardt and tables, resultant slip**: `s = √(κ² + sy²)`, `µ_r = λ·µ(s)` with the curve's
 //!   own µ(s) (Burckhardt, "Fahrwerktechnik: Radschlupf-Regelsysteme", Vogel, 1993, for the
 //!   Burckhardt curve), and the force shared out by the slip direction:
@@ -29,17 +30,17 @@
 //! - **Pacejka**: pure longitudinal `µx0(κ) = λ·D·sin(C·atan(B·κ − E·(B·κ − atan(B·κ))))` (the
 //!   curve), pure lateral `µy0(sy) = λ·D·sin(Cy·atan(B·sy − E·(B·sy − atan(B·sy))))` with the curve's
 //!   B, D, E and the side-force shape factor `Cy = 1.3` (design choice: the curve's peak and
-//!   stiffness factor carried over, with the smaller shape factor Pacejka's book quotes as typical
-//!   for side force). Combined slip by the Magic Formula's cosine-shaped weighting functions
+//!   stiffness factor carried over, with a smaller shape factor, as side-force curves usually
+//!   have). Combined slip by the Magic Formula's cosine-shaped weighting functions
 //!   (Pacejka 2012, §4.3.2) with shape factors 1 and no curvature or shift, so
 //!   `G = cos(atan(B_G·x)) = 1/√(1 + (B_G·x)²)`:
 //!   `Fx = Gxα·µx0(κ)·Fz`, `Gxα = G(B_xα, sy)`, `B_xα = r_Bx1·cos(atan(r_Bx2·κ))`;
 //!   `Fy = Gyκ·(µy0(sy) + camber)·Fz`, `Gyκ = G(B_yκ, κ)`, `B_yκ = r_By1·cos(atan(r_By2·sy))`;
 //!   `r_Bx1 = 13`, `r_Bx2 = 9.7`, `r_By1 = 25`, `r_By2 = 16` (design choice, not a measured set:
-//!   `r_Bx` of the order of passenger-car example values; `r_By` chosen larger so that a locked
-//!   wheel's force points along the sliding direction, within 1° on the dry preset and 6° on the
-//!   others for |α| ≤ 15°, and the side force at the longitudinal peak is about what the friction
-//!   circle leaves).
+//!   `r_Bx` gives a moderate fall of Fx with the slip angle, 9 % at the dry peak slip and α = 4°;
+//!   `r_By` so that a locked wheel's force points along the sliding direction, within 1° on the
+//!   dry preset and 6° on the others for |α| ≤ 15°, and the side force at the longitudinal peak is
+//!   about what the friction circle leaves).
 //!   Aligning moment through a pneumatic trail: `Mz = t·Gyκ·µy0·Fz`,
 //!   `t = t0·cos(Ct·atan(Bt·sy))`, `t0 = 0.035 m`, `Ct = 1.2`, `Bt = 10` (design choice: a
 //!   passenger-car trail that shrinks with the slip angle and turns slightly negative at full

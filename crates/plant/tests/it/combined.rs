@@ -377,6 +377,6 @@ fn braking_while_cornering_agrees_between_the_integrators_and_keeps_side_force_u
             assert!(fy.abs() < 0.2 * fx, "{curve:?} {integrator:?}: {fx} {fy}");
             d.push(b.state().belt_distance_m);
         }
-        assert!((d[0] - d[1]).abs() < 0.003 * d[1], "{curve:?}: {d:?}");
+        assert!((d[0] - d[1]).abs() < 1e-3 * d[1], "{curve:?}: {d:?}");
     }
 }
