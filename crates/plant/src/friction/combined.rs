@@ -165,7 +165,7 @@ pub struct TyreForces {
 
 /// An input of the tyre model that is not a number or out of its range.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-#[error("tyre input `{input}` = {value} must be finite and in [{}, {}]", range.min, range.max)]
+#[error("tyre input `{input}` = {} must be finite and in {range}", crate::fmt::fmt_num(*.value))]
 pub struct TyreError {
     /// The input's name (`slip`, `slip_angle_rad`, `camber_rad`, `normal_load_n`).
     pub input: &'static str,

@@ -230,6 +230,16 @@ fn nan_and_out_of_range_inputs_are_errors() {
         assert_eq!(s.combined(at, &bad).unwrap_err().input, name);
     }
     assert!(c.combined(&ok).is_ok());
+    let e = c
+        .combined(&TyreInputs {
+            slip: f64::NAN,
+            ..ok
+        })
+        .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "tyre input `slip` = NaN must be finite and in [-1e6, 1e6]"
+    );
 }
 
 proptest! {
