@@ -1,7 +1,9 @@
 //! Regression: at zero slip angle and camber (and the nominal load) the bench is bit for bit the
 //! longitudinal-only model. The fingerprints below were recorded with the longitudinal-only plant
 //! (before the combined-slip tyre model existed) from this same code; every field of every
-//! `BenchState` of the run enters them.
+//! `BenchState` of the run enters them. They were recorded on x86_64 Linux: the platform's `exp`,
+//! `atan` and `sin` enter them, so another libm may need them recorded anew (with the
+//! longitudinal-only plant, not this one).
 
 use absbench_plant::{
     Bench, BenchConfig, BenchState, FrictionCurve, Integrator, Road, StepOutcome, SurfaceSchedule,
