@@ -3,7 +3,8 @@
 use crate::amplifier::ValveAmplifier;
 use crate::brake::{Actuator, BrakeModel};
 use crate::error::PlantError;
-use crate::friction::Road;
+use crate::friction::combined::Coeffs;
+use crate::friction::{Road, TYRE};
 use crate::limits::bounds;
 use crate::movement::{MovementActuators, MovementParams, Setpoints};
 use crate::params::{BenchParams, Integrator};
@@ -23,6 +24,28 @@ const RK4_STABLE_LAMBDA_H: f64 = 2.5;
 
 /// Upper bound on RK4 sub-steps per plant step.
 const RK4_MAX_SUBSTEPS: f64 = 256.0;
+
+/// The combined-slip model at belt speed `v` and wheel speed `w`: the wheel-frame slip
+/// κ = slip(v·cos α, ω, re) (today's guard with `Vx` for `v`), the lateral slip
+/// sy = v·sin α / max(v·cos α, v_min), and the force coefficients.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn combined_at(
+    surface: &SurfaceSchedule,
+    at: SurfacePoint,
+    v: f64,
+    w: f64,
+    re: f64,
+    sin_alpha: f64,
+    cos_alpha: f64,
+    gamma: f64,
+    lf: f64,
+) -> (f64, Coeffs) {
+    let vx = v * cos_alpha;
+    let kappa = slip(vx, w, re);
+    let sy = v * sin_alpha / vx.max(SLIP_SPEED_FLOOR_MPS);
+    (kappa, surface.coeffs(at, kappa, sy, gamma, lf, &TYRE))
+}
 
 /// `max(x, 0)` that keeps a NaN a NaN (`f64::max` would turn it into 0 and hide it).
 #[inline]
@@ -146,7 +169,8 @@ pub enum StepOutcome {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NonFinite {
     /// The quantity, named like the [`BenchState`] field: `belt_speed_mps`, `wheel_omega_rad_s`,
-    /// `slip`, `mu`, `mu_slope` (dµ/ds, used by the integrator) or `tire_force_n`.
+    /// `slip`, `mu`, `mu_slope` (dµ/ds, used by the integrator), `tire_force_n` or
+    /// `lateral_force_n`.
     pub quantity: &'static str,
     /// Simulated time of the state that holds it, s.
     pub t_s: f64,
@@ -179,11 +203,13 @@ pub struct BenchState {
     pub wheel_omega_rad_s: f64,
     /// Wheel angle since the start, rad.
     pub wheel_angle_rad: f64,
-    /// Slip s by eq. 1 with the low-speed guard (dimensionless).
+    /// Slip s by eq. 1 with the low-speed guard (dimensionless); with a slip angle, the wheel-frame
+    /// slip κ (eq. 1 with `v·cos α` for v).
     pub slip: f64,
-    /// Friction coefficient µ(s) in use (dimensionless).
+    /// Friction coefficient in use, Fx/Fz (dimensionless): λ(Fz)·µ(s) on the straight path.
     pub mu: f64,
-    /// Peak µ* of the surface under the wheel (during a ramp: of the blended curve).
+    /// Peak µ* of the surface under the wheel (during a ramp: of the blended curve), times the
+    /// tyre's load factor λ(Fz) (1 at the nominal load).
     pub peak_mu: f64,
     /// Slip s* at that peak.
     pub peak_slip: f64,
@@ -193,9 +219,10 @@ pub struct BenchState {
     pub caliper_pressure_pa: f64,
     /// Brake torque TB = KB·pad·PB, N·m.
     pub brake_torque_nm: f64,
-    /// Longitudinal tire force Fx = µ·Fz, N.
+    /// Longitudinal tire force Fx = µ·Fz in the wheel frame, N.
     pub tire_force_n: f64,
-    /// Belt deceleration Fx·RT²/IB, m/s².
+    /// Belt deceleration F_belt·RT²/IB, m/s², with the tyre force along the belt
+    /// `F_belt = Fx·cos α + Fy·sin α` (Fx when α = 0).
     pub belt_decel_mps2: f64,
     /// Vertical load Fz, N (the vertical actuator's position: `movement.normal_load_n`).
     pub normal_load_n: f64,
@@ -230,6 +257,20 @@ pub struct BenchState {
 /// Paper eq. 2–3 with TM = 0 (see [`BenchParams`]). A locked wheel (ω = 0 and TB ≥ Fx·re) stays
 /// locked: the brake's static friction holds it, and slip is 1. ω ≥ 0 always. Sign conventions:
 /// [`absbench_core::conventions`].
+///
+/// The tyre: with the slip angle α and camber γ (the actuators' actual positions) both exactly 0
+/// the bench takes the longitudinal path, `Fx = λ(Fz)·µ(s)·Fz` with no side force (λ, the load
+/// factor, is exactly 1 at the nominal 3200 N, so that path is bit for bit the longitudinal-only
+/// model there). Otherwise it evaluates the combined-slip model of [`crate::friction::combined`]:
+/// the wheel-frame speed `Vx = v·cos α` gives the slip κ (today's guard with Vx for v), the lateral
+/// slip is `v·sin α / max(Vx, 0.1 m/s)`, and the model gives Fx (wheel frame), Fy and Mz. The wheel
+/// equation is unchanged with that Fx; **the belt is slowed by the tyre force along the belt's
+/// direction**, `F_belt = Fx·cos α + Fy·sin α`, so a cornering tyre drags the belt even without
+/// braking (induced drag). `BenchState::tire_force_n` stays Fx and `mu` stays Fx/Fz;
+/// `lateral_force_n`, `aligning_moment_nm`, `mu_y` hold Fy, Mz, Fy/Fz; `belt_decel_mps2` comes from
+/// F_belt. α, γ and Fz are held over a step. Semi-implicit Euler takes its stiffness from
+/// ∂Fx/∂κ (exact for the resultant form, without the weighting function's own κ-dependence for
+/// Pacejka); RK4 evaluates the combined model at every stage.
 #[derive(Debug, Clone)]
 pub struct Bench {
     cfg: BenchConfig,
@@ -243,6 +284,15 @@ pub struct Bench {
     /// Whether pad friction or surface change over the run (otherwise their values are set once at
     /// construction and the step skips their look-ups).
     time_varying: bool,
+    /// The tyre's load factor λ(Fz) on the friction level (exactly 1 at the nominal load).
+    load_factor: f64,
+    /// `sin α`, `cos α` of the slip angle's actual position.
+    sin_alpha: f64,
+    cos_alpha: f64,
+    /// Whether α = γ = 0 exactly: the longitudinal path, bit for bit the longitudinal-only model.
+    straight: bool,
+    /// The peak µ* of the surface under the wheel before the load factor.
+    surface_peak_mu: f64,
     /// The first quantity that went non-finite (sticky; `None` while everything is finite).
     non_finite: Option<NonFinite>,
 }
@@ -293,10 +343,15 @@ impl Bench {
             time_varying: !(config.pad_friction.is_constant()
                 && config.surface.segments().len() == 1),
             non_finite: None,
+            load_factor: 1.0,
+            sin_alpha: 0.0,
+            cos_alpha: 1.0,
+            straight: true,
+            surface_peak_mu: 0.0,
             cfg: config,
         };
-        bench.update_movement();
         bench.update_inputs(0.0);
+        bench.update_movement();
         bench.update_derived(0.0);
         bench.check_finite();
         bench
@@ -352,11 +407,21 @@ impl Bench {
     }
 
     /// The lateral force the tire would give now with the wheel rolling freely (no longitudinal
-    /// slip), at the same slip angle, camber, load and surface, N: the reference of the side force
-    /// kept while braking. The longitudinal-only model gives no side force: 0.
+    /// slip, κ = 0), at the same slip angle (lateral slip tan α), camber, load and surface, N: the
+    /// reference of the side force kept while braking. 0 at α = γ = 0. No allocation.
     #[must_use]
     pub fn free_rolling_lateral_force_n(&self) -> f64 {
-        0.0
+        let st = &self.state;
+        let at = SurfacePoint {
+            index: st.segment,
+            weight: st.surface_weight,
+        };
+        let sy = self.sin_alpha / self.cos_alpha;
+        let c =
+            self.cfg
+                .surface
+                .coeffs(at, 0.0, sy, st.movement.camber_rad, self.load_factor, &TYRE);
+        c.mu_y * st.normal_load_n
     }
 
     /// The true state (for traces and metrics).
@@ -368,7 +433,8 @@ impl Bench {
     /// The first state quantity that went non-finite, with its time and value; `None` while every
     /// quantity is finite. Sticky: set by the [`Bench::step`] where it happens (then that step and
     /// every later one return [`StepOutcome::NonFinite`]), cleared only by [`Bench::reset`].
-    /// Checked every step: belt and wheel speed, slip, µ, dµ/ds and the tire force.
+    /// Checked every step: belt and wheel speed, slip, µ, dµ/ds, the tire force and the lateral
+    /// force.
     #[must_use]
     pub fn non_finite(&self) -> Option<NonFinite> {
         self.non_finite
@@ -478,7 +544,8 @@ impl Bench {
         let all_finite = (st.belt_speed_mps * 0.0
             + st.wheel_omega_rad_s * 0.0
             + self.mu_slope * 0.0
-            + st.tire_force_n * 0.0)
+            + st.tire_force_n * 0.0
+            + st.lateral_force_n * 0.0)
             == 0.0;
         if !all_finite && self.non_finite.is_none() {
             self.non_finite = Some(self.first_non_finite());
@@ -498,6 +565,7 @@ impl Bench {
             ("mu", st.mu),
             ("mu_slope", self.mu_slope),
             ("tire_force_n", st.tire_force_n),
+            ("lateral_force_n", st.lateral_force_n),
         ];
         let (quantity, value) = candidates
             .into_iter()
@@ -522,12 +590,41 @@ impl Bench {
             index: st.segment,
             weight: st.surface_weight,
         };
-        st.slip = slip(st.belt_speed_mps, st.wheel_omega_rad_s, p.rolling_radius_m);
-        let (mu, slope) = self.cfg.surface.mu_and_slope(at, st.slip);
-        st.mu = mu;
-        self.mu_slope = slope;
-        st.tire_force_n = mu * st.normal_load_n;
-        st.belt_decel_mps2 = st.tire_force_n * self.belt_gain_m_per_kg;
+        let lf = self.load_factor;
+        if self.straight {
+            // The longitudinal path (α = γ = 0): Fx = λ·µ(s)·Fz, no side force.
+            st.slip = slip(st.belt_speed_mps, st.wheel_omega_rad_s, p.rolling_radius_m);
+            let (mu, slope) = self.cfg.surface.mu_and_slope(at, st.slip);
+            st.mu = mu * lf;
+            self.mu_slope = slope * lf;
+            st.tire_force_n = st.mu * st.normal_load_n;
+            st.belt_decel_mps2 = st.tire_force_n * self.belt_gain_m_per_kg;
+            // Fy, Mz and µy are 0 here: set so when the path was entered (`update_movement`).
+        } else {
+            let (kappa, c) = combined_at(
+                &self.cfg.surface,
+                at,
+                st.belt_speed_mps,
+                st.wheel_omega_rad_s,
+                p.rolling_radius_m,
+                self.sin_alpha,
+                self.cos_alpha,
+                st.movement.camber_rad,
+                lf,
+            );
+            let fz = st.normal_load_n;
+            st.slip = kappa;
+            st.mu = c.mu_x;
+            self.mu_slope = c.dmu_x;
+            st.tire_force_n = c.mu_x * fz;
+            st.lateral_force_n = c.mu_y * fz;
+            st.aligning_moment_nm = c.mz_m * fz;
+            st.mu_y = c.mu_y;
+            // The belt is slowed by the tyre force along its direction.
+            let belt_force_n =
+                st.tire_force_n * self.cos_alpha + st.lateral_force_n * self.sin_alpha;
+            st.belt_decel_mps2 = belt_force_n * self.belt_gain_m_per_kg;
+        }
         st.brake_torque_nm = p.brake_gain_nm_per_pa * st.pad_friction * st.caliper_pressure_pa;
     }
 
@@ -537,6 +634,16 @@ impl Bench {
         st.movement = self.movers.positions();
         st.movement_setpoints = self.movers.setpoints();
         st.normal_load_n = st.movement.normal_load_n;
+        self.load_factor = TYRE.load_factor(st.normal_load_n);
+        st.peak_mu = self.surface_peak_mu * self.load_factor;
+        let alpha = st.movement.slip_angle_rad;
+        (self.sin_alpha, self.cos_alpha) = alpha.sin_cos();
+        self.straight = alpha == 0.0 && st.movement.camber_rad == 0.0;
+        if self.straight {
+            st.lateral_force_n = 0.0;
+            st.aligning_moment_nm = 0.0;
+            st.mu_y = 0.0;
+        }
     }
 
     /// Looks up the Table I inputs at `t_s`: pad friction, surface segment and its peak.
@@ -546,7 +653,8 @@ impl Bench {
         let at = self.cfg.surface.locate(t_s, st.belt_distance_m);
         st.segment = at.index;
         st.surface_weight = at.weight;
-        (st.peak_slip, st.peak_mu) = self.cfg.surface.peak(at);
+        (st.peak_slip, self.surface_peak_mu) = self.cfg.surface.peak(at);
+        st.peak_mu = self.surface_peak_mu * self.load_factor;
     }
 
     /// Linearly implicit Euler on ω (through dFx/dω = −Fz·re·µ'(s)/v), explicit Euler on v.
@@ -556,16 +664,26 @@ impl Bench {
         let re = p.rolling_radius_m;
         let fx = self.state.mu * fz;
         let tire_torque = fx * re;
+        // The slip's denominator: v on the longitudinal path, max(v·cos α, v_min) otherwise.
+        let vx = if self.straight {
+            v0
+        } else {
+            v0 * self.cos_alpha
+        };
         let w1 = if w0 <= 0.0 && tire_torque <= tb {
             // Static friction of the brake holds the locked wheel.
             0.0
         } else {
             let f = (tire_torque - tb) / p.wheel_inertia_kg_m2;
             let k = fz * re * re * self.mu_slope
-                / (p.wheel_inertia_kg_m2 * v0.max(SLIP_SPEED_FLOOR_MPS));
+                / (p.wheel_inertia_kg_m2 * vx.max(SLIP_SPEED_FLOOR_MPS));
             at_least_zero(w0 + dt * f / (1.0 + dt * at_least_zero(k)))
         };
-        let v1 = at_least_zero(v0 - dt * self.belt_gain_m_per_kg * fx);
+        let v1 = if self.straight {
+            at_least_zero(v0 - dt * self.belt_gain_m_per_kg * fx)
+        } else {
+            at_least_zero(v0 - dt * self.state.belt_decel_mps2)
+        };
         (v1, w1)
     }
 
@@ -575,36 +693,65 @@ impl Bench {
         let p = &self.cfg.params;
         let re = p.rolling_radius_m;
         let iw = p.wheel_inertia_kg_m2;
-        let gain = self.belt_gain_m_per_kg;
         let surface = &self.cfg.surface;
-        let deriv = |v: f64, w: f64| -> (f64, f64) {
-            let v = at_least_zero(v);
-            let w = at_least_zero(w);
-            let (mu, _) = surface.mu_and_slope(at, slip(v, w, re));
-            let fx = mu * fz;
-            let dw = if w <= 0.0 && fx * re <= tb {
+        let lf = self.load_factor;
+        let (sa, ca) = (self.sin_alpha, self.cos_alpha);
+        // The wheel's angular acceleration under the tyre force `fx` (the locked wheel held).
+        let wheel = move |w: f64, fx: f64| {
+            if w <= 0.0 && fx * re <= tb {
                 0.0
             } else {
                 (fx * re - tb) / iw
-            };
-            (-gain * fx, dw)
+            }
         };
-        let lambda = fz * re * re * surface.max_slope() / (iw * v0.max(SLIP_SPEED_FLOOR_MPS));
+        let lambda =
+            fz * re * re * surface.max_slope() * lf / (iw * (v0 * ca).max(SLIP_SPEED_FLOOR_MPS));
         let n = (p.dt_s * lambda / RK4_STABLE_LAMBDA_H)
             .ceil()
             .clamp(1.0, RK4_MAX_SUBSTEPS);
         let h = p.dt_s / n;
-        let (mut v, mut w) = (v0, w0);
-        for _ in 0..n as u32 {
-            let (a1, b1) = deriv(v, w);
-            let (a2, b2) = deriv(v + 0.5 * h * a1, w + 0.5 * h * b1);
-            let (a3, b3) = deriv(v + 0.5 * h * a2, w + 0.5 * h * b2);
-            let (a4, b4) = deriv(v + h * a3, w + h * b3);
-            v = at_least_zero(v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4));
-            w = at_least_zero(w + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4));
+        let gain = self.belt_gain_m_per_kg;
+        // Two monomorphic loops: the straight one is the longitudinal-only model's, unchanged.
+        if self.straight {
+            rk4_steps(v0, w0, h, n as u32, |v: f64, w: f64| {
+                let v = at_least_zero(v);
+                let w = at_least_zero(w);
+                let (mu, _) = surface.mu_and_slope(at, slip(v, w, re));
+                let fx = mu * lf * fz;
+                (-gain * fx, wheel(w, fx))
+            })
+        } else {
+            let gamma = self.state.movement.camber_rad;
+            rk4_steps(v0, w0, h, n as u32, |v: f64, w: f64| {
+                let v = at_least_zero(v);
+                let w = at_least_zero(w);
+                let (_, c) = combined_at(surface, at, v, w, re, sa, ca, gamma, lf);
+                let (fx, fy) = (c.mu_x * fz, c.mu_y * fz);
+                (-gain * (fx * ca + fy * sa), wheel(w, fx))
+            })
         }
-        (v, w)
     }
+}
+
+/// `n` classic RK4 steps of size `h` on (v, ω) with the derivative `deriv`, floored at 0.
+#[inline(always)]
+fn rk4_steps(
+    v0: f64,
+    w0: f64,
+    h: f64,
+    n: u32,
+    deriv: impl Fn(f64, f64) -> (f64, f64),
+) -> (f64, f64) {
+    let (mut v, mut w) = (v0, w0);
+    for _ in 0..n {
+        let (a1, b1) = deriv(v, w);
+        let (a2, b2) = deriv(v + 0.5 * h * a1, w + 0.5 * h * b1);
+        let (a3, b3) = deriv(v + 0.5 * h * a2, w + 0.5 * h * b2);
+        let (a4, b4) = deriv(v + h * a3, w + h * b3);
+        v = at_least_zero(v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4));
+        w = at_least_zero(w + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4));
+    }
+    (v, w)
 }
 
 #[cfg(test)]
@@ -662,6 +809,52 @@ mod tests {
             b.reset();
             assert_eq!(b.non_finite(), None);
         }
+    }
+
+    #[test]
+    fn a_nan_on_the_combined_path_is_flagged_too() {
+        for integrator in [Integrator::SemiImplicitEuler, Integrator::Rk4] {
+            let mut b = poisoned(integrator);
+            b.set_setpoints(&Setpoints {
+                slip_angle_rad: 0.05,
+                camber_rad: 0.01,
+                ..Setpoints::straight(3200.0)
+            });
+            let mut outcome = StepOutcome::Running;
+            for _ in 0..1000 {
+                outcome = b.step(2.0e6);
+                if outcome != StepOutcome::Running {
+                    break;
+                }
+            }
+            assert!(!b.straight, "{integrator:?}");
+            assert_eq!(outcome, StepOutcome::NonFinite, "{integrator:?}");
+            let nf = b.non_finite().expect("flagged");
+            assert_eq!(nf.quantity, "mu", "{integrator:?}");
+            assert!((nf.t_s - 0.05).abs() < 1e-12, "{}", nf.t_s);
+            assert!(b.state().lateral_force_n.is_nan());
+        }
+    }
+
+    #[test]
+    fn back_on_the_straight_path_the_side_force_is_zero() {
+        let mut config = BenchConfig::default();
+        config.initial_setpoints.slip_angle_rad = 0.05;
+        let mut b = Bench::new(config).unwrap();
+        b.step(0.0);
+        assert!(!b.straight && b.state().lateral_force_n > 0.0);
+        // The actuators back at α = 0 exactly (as after they settle there).
+        let p = b.cfg.params;
+        let straight = Setpoints::straight(p.normal_load_n);
+        b.movers = MovementActuators::new(&b.cfg.movement, &p.limits, straight, p.dt_s);
+        b.update_movement();
+        b.update_derived(b.t_s());
+        let st = b.state();
+        assert!(b.straight);
+        assert_eq!(
+            (st.lateral_force_n, st.aligning_moment_nm, st.mu_y),
+            (0.0, 0.0, 0.0)
+        );
     }
 
     #[test]
