@@ -60,7 +60,8 @@ impl Integrator {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BenchParams {
     /// Nominal vertical load Fz, N. Default 3200 (front wheel of a ≈ 1.1 t car). The load actually
-    /// applied is [`crate::BenchConfig::normal_load`]; this value sets the default belt inertia.
+    /// applied is the vertical actuator's ([`crate::BenchConfig::initial_setpoints`], then the test
+    /// program's setpoints); this value sets the default belt inertia.
     pub normal_load_n: f64,
     /// Effective rolling radius re, m. Default 0.28.
     pub rolling_radius_m: f64,
