@@ -80,10 +80,22 @@ const ABS_LOCKS: &[(&str, &str)] = &[];
 fn no_abs_controller_locks_the_wheel_above_the_cutout_in_a_curve() {
     let mut table = String::from("test            controller   ε      side force kept  lock (s)\n");
     let mut locks = Vec::new();
+    let mut side = Vec::new();
     for (stem, _) in CURVES {
         let s = curve(stem);
+        let mut locked_keeps = f64::NAN;
         for kind in ControllerKind::ALL {
             let (_, m) = run(&s.with_controller(kind));
+            // At a slip angle there is a side force to keep, for every controller.
+            let kept = m
+                .side_force_kept
+                .unwrap_or_else(|| panic!("{stem} {kind}: {:?}", m.side_force_kept_reason));
+            assert!(kept > 0.0 && kept <= 1.05, "{stem} {kind}: {kept}");
+            if kind == ControllerKind::None {
+                locked_keeps = kept;
+            } else {
+                side.push((stem, kind.name(), kept, locked_keeps));
+            }
             table += &format!(
                 "{stem:<15} {:<12} {:<6} {:<16} {:.3}\n",
                 kind.name(),
@@ -107,4 +119,11 @@ fn no_abs_controller_locks_the_wheel_above_the_cutout_in_a_curve() {
         locks, ABS_LOCKS,
         "controllers that lock in a curve:\n{table}"
     );
+    // A locked wheel slides: every ABS controller keeps more side force than the pass-through.
+    for (stem, kind, kept, locked) in side {
+        assert!(
+            kept > locked,
+            "{stem} {kind}: {kept} <= locked wheel {locked}\n{table}"
+        );
+    }
 }
