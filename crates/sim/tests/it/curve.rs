@@ -78,10 +78,12 @@ const ABS_LOCKS: &[(&str, &str)] = &[];
 
 #[test]
 fn no_abs_controller_locks_the_wheel_above_the_cutout_in_a_curve() {
-    let mut table = String::from("test            controller   ε      side force kept  lock (s)\n");
+    let mut table = String::from(
+        "test            controller   ε      side force kept  lock (s)  v̂ RMSE (m/s)\n",
+    );
     let mut locks = Vec::new();
     let mut side = Vec::new();
-    for (stem, _) in CURVES {
+    for (stem, deg) in CURVES {
         let s = curve(stem);
         let mut locked_keeps = f64::NAN;
         for kind in ControllerKind::ALL {
@@ -96,13 +98,30 @@ fn no_abs_controller_locks_the_wheel_above_the_cutout_in_a_curve() {
             } else {
                 side.push((stem, kind.name(), kept, locked_keeps));
             }
+            // What is true today (README, "Braking in a curve"): at 8° the eq.-6 belt-speed
+            // estimate, whose belt model knows only the brake force, stays above the belt that
+            // the cornering tyre's drag also slows; the estimator-based controllers then read a
+            // growing slip and release the brake (ε < 0.35); the oracle, on the true speed,
+            // keeps ε > 0.7.
+            let estimated = !matches!(kind, ControllerKind::None | ControllerKind::Oracle);
+            if deg == 8.0 && estimated {
+                let rmse = m.belt_speed_estimate_rmse_mps.unwrap_or(0.0);
+                let eps = m.adhesion_utilization.unwrap_or(1.0);
+                assert!(rmse > 3.0 && eps < 0.35, "{stem} {kind}: v̂ {rmse}, ε {eps}");
+            }
+            if kind == ControllerKind::Oracle {
+                let eps = m.adhesion_utilization.unwrap_or(0.0);
+                assert!(eps > 0.7, "{stem} oracle: ε {eps}");
+            }
             table += &format!(
-                "{stem:<15} {:<12} {:<6} {:<16} {:.3}\n",
+                "{stem:<15} {:<12} {:<6} {:<16} {:<9.3} {}\n",
                 kind.name(),
                 m.adhesion_utilization
                     .map_or("-".into(), |e| format!("{e:.3}")),
                 m.side_force_kept.map_or("-".into(), |k| format!("{k:.3}")),
-                m.wheel_lock_time_s
+                m.wheel_lock_time_s,
+                m.belt_speed_estimate_rmse_mps
+                    .map_or("-".into(), |e| format!("{e:.2}"))
             );
             if kind == ControllerKind::None {
                 assert!(
