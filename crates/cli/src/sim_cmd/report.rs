@@ -352,15 +352,15 @@ pub(crate) fn curve_table(curves: &[CurveTest]) -> String {
     let _ = writeln!(
         md,
         "| test | controller | stopping distance (m) | adhesion utilisation ε | side force kept | \
-         wheel lock time (s) | longest lock (s) | locked above cut-out |"
+         wheel lock time (s) | longest lock (s) | locked above cut-out | v̂ RMS error (m/s) |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
     for c in curves {
         for o in &c.runs {
             let s = &o.summary;
             let _ = writeln!(
                 md,
-                "| {} | {}{} | {} | {} | {} | {:.3} | {:.3} | {} |",
+                "| {} | {}{} | {} | {} | {} | {:.3} | {:.3} | {} | {} |",
                 c.stem,
                 s.controller,
                 if o.error.is_some() {
@@ -373,7 +373,8 @@ pub(crate) fn curve_table(curves: &[CurveTest]) -> String {
                 f(s.side_force_kept, 3),
                 s.wheel_lock_time_s,
                 s.longest_lock_s,
-                locked(s)
+                locked(s),
+                f(s.belt_speed_estimate_rmse_mps, 2)
             );
         }
     }
@@ -390,7 +391,10 @@ fn curve_section(section: &CurveSection, md: &mut String, text: &mut String) {
          wet asphalt), run with every controller kind on the same bench. A braking wheel at a slip \
          angle trades side force for brake force; the table sets the adhesion utilisation along \
          the belt (ε, as above) beside the {SIDE_FORCE_KEPT}. \"Locked above cut-out\" is the \
-         wheel-lock measure above (slip > 0.5 while ABS is in charge).\n"
+         wheel-lock measure above (slip > 0.5 while ABS is in charge). The belt-speed estimate's \
+         error is shown because the eq.-6 estimate models the belt as slowed by the brake force \
+         alone, while a cornering tyre also drags it: where v̂ stays above the belt, a \
+         controller reads too much slip and releases the brake.\n"
     );
     let _ = writeln!(text, "== braking in a curve (not in the paper's figures)");
     if let Some(why) = &section.skipped {
