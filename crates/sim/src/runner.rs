@@ -159,7 +159,10 @@ impl std::fmt::Debug for Runner {
     }
 }
 
-fn row(s: &BenchState, rolling_radius_m: f64) -> TrueRow {
+/// The trace's row of true bench state `s` (as the runner records it; the real-time rig builds the
+/// same row from a simulated bench's truth block).
+#[must_use]
+pub fn true_row(s: &BenchState, rolling_radius_m: f64) -> TrueRow {
     TrueRow {
         t_s: s.t_s,
         belt_speed_mps: s.belt_speed_mps,
@@ -381,7 +384,7 @@ impl Runner {
                 .map_err(|source| SimError::Sink { t_s, source })?;
         }
         trace.push(
-            &row(self.bench.state(), self.rolling_radius_m),
+            &true_row(self.bench.state(), self.rolling_radius_m),
             meas,
             demand_pa,
             cmd,
