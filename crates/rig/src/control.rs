@@ -62,7 +62,6 @@ pub(crate) struct ControlLoop<'a> {
     pub shared: &'a Shared,
     pub ring: rtrb::Producer<Row>,
     pub stop: Option<&'a AtomicBool>,
-    pub max_overruns: u32,
     pub alloc_probe: Option<fn() -> u64>,
     pub measured: Measured,
     // Held between control instants, as the runner holds them.
@@ -102,7 +101,6 @@ impl<'a> ControlLoop<'a> {
         shared: &'a Shared,
         ring: rtrb::Producer<Row>,
         stop: Option<&'a AtomicBool>,
-        max_overruns: u32,
         alloc_probe: Option<fn() -> u64>,
     ) -> Self {
         let steps = (plan.total_ticks / plan.ticks_per_control.max(1)) as usize + 64;
@@ -115,7 +113,6 @@ impl<'a> ControlLoop<'a> {
             shared,
             ring,
             stop,
-            max_overruns,
             alloc_probe,
             measured: Measured {
                 jitter_ns: Vec::with_capacity(steps),
@@ -448,7 +445,9 @@ impl<'a> ControlLoop<'a> {
 
     /// Real time: a step per control period at absolute deadlines.
     pub fn run_realtime(&mut self) -> End {
-        if let Err(e) = self.link.start(Pace::RealTime) {
+        if let Err(e) = self.link.start(Pace::RealTime {
+            control_period: Duration::from_secs_f64(self.plan.control_period_s),
+        }) {
             return End::Failed {
                 reason: e.to_string(),
                 at_s: 0.0,
@@ -487,33 +486,41 @@ impl<'a> ControlLoop<'a> {
         }
     }
 
+    /// Real time. Step `n` wakes at the absolute deadline `arrival(first frame) + n·period −
+    /// margin`, takes the frames that queued up, then waits (briefly) for the frame of its target
+    /// tick `start + n·ticks_per_control`, so that the control instants fall on the same plant
+    /// ticks as offline and the command leaves right after its readings arrive.
     fn realtime_loop(&mut self, first: SensorFrame) -> End {
         let clock = self.shared.clock;
         let period_ns = (self.plan.control_period_s * 1e9).round() as u64;
-        let wait = Duration::from_secs_f64(2.0 * self.desc.sensor_period_s);
+        let margin_ns = PHASE_MARGIN_NS.min(period_ns / 4);
+        let wait_ns = (2.0 * self.desc.sensor_period_s * 1e9) as u64 + margin_ns;
         let silent_ns = (SILENT_PERIODS * self.plan.control_period_s * 1e9) as u64;
         let tpc = self.plan.ticks_per_control;
         let mut pending = None;
-        let now = clock.now_ns();
+        let arrival = clock.now_ns();
+        let start_tick = first.tick;
         self.k_of(&first);
         self.publish_reading(&first, 0);
-        self.take(first, &mut pending, now);
+        self.take(first, &mut pending, arrival);
         self.shared.watching.store(true, Ordering::Release);
-        let mut deadline = now;
+        let deadline_of =
+            |n: u64| (arrival + n * period_ns).saturating_sub(if n == 0 { 0 } else { margin_ns });
+        let mut n = 0u64;
         let mut consecutive = 0u32;
         let mut last_t = 0.0;
-        let mut last_tick = first.tick;
+        let mut last_tick = start_tick;
         let mut fail_safe_since_ns = None;
-        let mut step = 0u64;
         loop {
-            if step > 0 {
+            let deadline = deadline_of(n);
+            if n > 0 {
                 clock.sleep_until_ns(deadline);
             }
-            step += 1;
             let wake = clock.now_ns();
             let jitter = wake.saturating_sub(deadline);
-            // Receive: what queued up since the last step, then the next frame (fresh readings).
-            let mut terminal = None;
+            let target = start_tick + n * tpc;
+            // Receive: what queued up since the last step, then (briefly) the target frame.
+            let mut link_failed = false;
             loop {
                 match self.link.recv_sensor(Duration::ZERO) {
                     Ok(Some(f)) => {
@@ -522,19 +529,38 @@ impl<'a> ControlLoop<'a> {
                     }
                     Ok(None) => break,
                     Err(_) => {
-                        self.enter_fail_safe(Fault {
-                            kind: FaultKind::Link,
-                            value: f64::NAN,
-                            at_s: last_t,
-                        });
+                        link_failed = true;
                         break;
                     }
                 }
             }
-            if let Ok(Some(f)) = self.link.recv_sensor(wait) {
+            let until = wake.max(deadline) + wait_ns;
+            while !link_failed
+                && pending
+                    .as_ref()
+                    .is_none_or(|p: &SensorFrame| p.tick < target)
+            {
                 let now = clock.now_ns();
-                self.take(f, &mut pending, now);
+                if now >= until {
+                    break;
+                }
+                match self.link.recv_sensor(Duration::from_nanos(until - now)) {
+                    Ok(Some(f)) => {
+                        let now = clock.now_ns();
+                        self.take(f, &mut pending, now);
+                    }
+                    Ok(None) => break,
+                    Err(_) => link_failed = true,
+                }
             }
+            if link_failed {
+                self.enter_fail_safe(Fault {
+                    kind: FaultKind::Link,
+                    value: f64::NAN,
+                    at_s: last_t,
+                });
+            }
+            let mut terminal = None;
             if let Some(p) = &pending {
                 let p = *p;
                 last_t = self.t_of(&p);
@@ -594,7 +620,7 @@ impl<'a> ControlLoop<'a> {
                 normal_load_n: sp[2],
                 lateral_position_m: sp[3],
             };
-            let frame = match pending.take() {
+            let used = match pending.take() {
                 Some(p) => {
                     let mut c = self.compute(&p, setpoints);
                     c.sent_ns = clock.now_ns();
@@ -616,7 +642,7 @@ impl<'a> ControlLoop<'a> {
                 }
                 None => {
                     // No new frame since the last step: the held command again (the bench's
-                    // watchdog must not trip on a lost frame); the supervisor counts the silence.
+                    // watchdog must not trip on one lost frame); the supervisor counts the silence.
                     self.measured.stale_steps += 1;
                     let c = CommandFrame {
                         seq: self.seq,
@@ -638,19 +664,19 @@ impl<'a> ControlLoop<'a> {
             if self.measured.jitter_ns.len() < self.measured.jitter_ns.capacity() {
                 self.measured.jitter_ns.push(jitter);
             }
-            let sent_ns = frame.map_or_else(|| clock.now_ns(), |(_, s)| s);
+            let sent_ns = used.map_or_else(|| clock.now_ns(), |(_, s)| s);
             if sent_ns.saturating_sub(deadline) > period_ns / 2 {
                 self.measured.deadline_misses += 1;
             }
             let done_ns = clock.now_ns();
-            deadline += period_ns;
-            if done_ns > deadline {
+            n += 1;
+            if done_ns > deadline_of(n) {
                 consecutive += 1;
                 self.measured.overruns += 1;
             } else {
                 consecutive = 0;
             }
-            if let Some((p, _)) = frame {
+            if let Some((p, _)) = used {
                 self.publish_reading(&p, consecutive);
             } else {
                 let mut r = self.shared.readings.read();
@@ -658,11 +684,14 @@ impl<'a> ControlLoop<'a> {
                 self.shared.readings.publish(&r);
             }
             // Deadlines already past are skipped (counted as misses), not run back to back.
-            while deadline + period_ns <= done_ns {
-                deadline += period_ns;
+            while deadline_of(n + 1) <= done_ns {
+                n += 1;
                 self.measured.deadline_misses += 1;
             }
-            let _ = self.max_overruns;
         }
     }
 }
+
+/// How long before the target frame's expected arrival the control thread wakes, ns (a design
+/// choice: room for the wake-up jitter, at most a quarter of the period).
+pub const PHASE_MARGIN_NS: u64 = 500_000;

@@ -278,7 +278,6 @@ impl Rig {
                     shared,
                     producer,
                     options.stop,
-                    options.max_overruns,
                     options.alloc_probe,
                 );
                 let end = if realtime {

@@ -1,0 +1,361 @@
+//! The rig against the in-process simulated bench (`SimLink`) and small test doubles. One test
+//! binary whose tests take a global mutex: real-time tests never share the cores.
+
+use std::path::Path;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use absbench_link::{
+    BenchDescription, BenchEngine, BenchLink, CommandFrame, LinkError, LinkStats, Pace,
+    SensorFrame, SimLink,
+};
+use absbench_rig::{End, FaultKind, Mode, Rig, RigError, RigOptions};
+use absbench_sim::metrics;
+use absbench_sim::sink::NullSink;
+use absbench_sim::{Channel, RunPlan, Scenario, StopReason, Trace};
+use absbench_test_support::{CountingAlloc, allocations_on_this_thread};
+
+#[global_allocator]
+static ALLOC: CountingAlloc = CountingAlloc;
+
+static SERIAL: Mutex<()> = Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+fn scenario(name: &str) -> Scenario {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/paper")
+        .join(name);
+    Scenario::from_path(&p).unwrap()
+}
+
+fn sim_link(plan: &RunPlan) -> Box<dyn BenchLink> {
+    Box::new(SimLink::new(plan.bench.clone()).unwrap())
+}
+
+fn lockstep() -> RigOptions {
+    RigOptions {
+        mode: Mode::Lockstep,
+        alloc_probe: Some(allocations_on_this_thread),
+        ..RigOptions::default()
+    }
+}
+
+fn realtime() -> RigOptions {
+    RigOptions {
+        mode: Mode::RealTime,
+        lock_memory: false,
+        alloc_probe: Some(allocations_on_this_thread),
+        ..RigOptions::default()
+    }
+}
+
+fn run(rig: Rig) -> absbench_rig::RigOutcome {
+    let (mut a, mut b) = (NullSink, NullSink);
+    rig.run(&mut a, &mut b)
+}
+
+fn assert_bit_identical(a: &Trace, b: &Trace) {
+    assert_eq!(a.len(), b.len(), "rows");
+    for &c in Channel::ALL {
+        let (x, y) = (a.get(c), b.get(c));
+        for (i, (p, q)) in x.iter().zip(y).enumerate() {
+            assert_eq!(p.to_bits(), q.to_bits(), "{} row {i}: {p} vs {q}", c.name());
+        }
+    }
+}
+
+#[test]
+fn lockstep_reproduces_the_offline_run_bit_for_bit_without_allocating() {
+    let _g = serial();
+    for name in ["fig14-dry-wet.toml", "fig15-wet-snow.toml"] {
+        let s = scenario(name);
+        let offline = absbench_sim::run(&s).unwrap();
+        let plan = RunPlan::new(&s).unwrap();
+        let rig = Rig::new(plan.clone(), sim_link(&plan), lockstep()).unwrap();
+        let o = run(rig);
+        assert_eq!(o.end, End::Completed(offline.stop), "{name}");
+        assert_bit_identical(&o.trace, &offline.trace);
+        assert_eq!(o.control_thread_allocations, Some(0), "{name}");
+        assert_eq!(o.rig.len(), o.trace.len());
+        assert_eq!(o.timing.mode, "lockstep");
+        assert!(o.timing.control_steps > 300, "{}", o.timing.control_steps);
+    }
+}
+
+#[test]
+fn the_allocation_probe_counts_on_the_control_thread() {
+    // The check above can fail: a controller that allocates in its step is seen.
+    struct Allocating;
+    impl absbench_core::Controller for Allocating {
+        fn name(&self) -> &'static str {
+            "allocating"
+        }
+        fn reset(&mut self) {}
+        fn step(
+            &mut self,
+            m: &absbench_core::Measurement,
+            _dt_s: f64,
+            _s: &mut absbench_core::Signals,
+        ) -> absbench_core::BrakeCommand {
+            let v = std::hint::black_box(vec![m.driver_demand_pa; 4]);
+            absbench_core::BrakeCommand { pressure_pa: v[0] }
+        }
+    }
+    let _g = serial();
+    let mut s = scenario("fig14-dry-wet.toml");
+    s.duration_s = 0.2;
+    let plan = RunPlan::new(&s).unwrap();
+    let rig = Rig::with_controller(
+        plan.clone(),
+        sim_link(&plan),
+        Box::new(Allocating),
+        lockstep(),
+    )
+    .unwrap();
+    let o = run(rig);
+    assert!(
+        o.control_thread_allocations.unwrap() >= 20,
+        "{:?}",
+        o.control_thread_allocations
+    );
+}
+
+fn tolerances(name: &str, o: &absbench_rig::RigOutcome, s: &Scenario) {
+    let offline = absbench_sim::run(s).unwrap();
+    let cfg = s.metrics_config();
+    let a = metrics::summarize(&offline.trace, &cfg, &s.name, "paper-fuzzy");
+    let b = metrics::summarize(&o.trace, &cfg, &s.name, "paper-fuzzy");
+    let (da, db) = (
+        a.stopping_distance_m.unwrap(),
+        b.stopping_distance_m.unwrap(),
+    );
+    assert!(
+        (da - db).abs() <= 0.02 * da,
+        "{name}: stopping distance {db} vs {da}"
+    );
+    let (ea, eb) = (
+        a.adhesion_utilization.unwrap(),
+        b.adhesion_utilization.unwrap(),
+    );
+    assert!((ea - eb).abs() <= 0.02, "{name}: adhesion {eb} vs {ea}");
+    for (ga, gb) in a.segments.iter().zip(&b.segments) {
+        if let (Some(x), Some(y)) = (ga.slip_p50, gb.slip_p50) {
+            assert!(
+                (x - y).abs() <= 0.01,
+                "{name}: slip p50 {} {y} vs {x}",
+                ga.road
+            );
+        }
+    }
+    assert_eq!(a.wheel_lock_time_s, 0.0);
+    assert_eq!(b.wheel_lock_time_s, 0.0, "{name}: wheel lock");
+}
+
+#[test]
+fn real_time_against_the_in_process_bench_is_faithful_and_does_not_allocate() {
+    let _g = serial();
+    for name in ["fig14-dry-wet.toml", "fig15-wet-snow.toml"] {
+        let s = scenario(name);
+        let plan = RunPlan::new(&s).unwrap();
+        let rig = Rig::new(plan.clone(), sim_link(&plan), realtime()).unwrap();
+        let o = run(rig);
+        assert_eq!(
+            o.end,
+            End::Completed(StopReason::Standstill),
+            "{name}: {:?}",
+            o.end
+        );
+        eprintln!("{name}: {}", o.timing.text());
+        tolerances(name, &o, &s);
+        assert_eq!(o.control_thread_allocations, Some(0), "{name}");
+        let t = &o.timing;
+        assert_eq!(t.mode, "real-time");
+        // Generous bounds, judged from the recorded timestamps.
+        assert!(t.wakeup_jitter_p50_us.unwrap() < 5_000.0, "{t:?}");
+        assert!(t.control_steps > 200, "{t:?}");
+        assert_eq!(o.rig.len(), o.trace.len());
+    }
+}
+
+/// The pre-start check refuses a test the bench cannot run; nothing is sent.
+#[test]
+fn a_test_outside_the_bench_ranges_is_refused_naming_the_field() {
+    let _g = serial();
+    let s = scenario("fig14-dry-wet.toml");
+    let plan = RunPlan::new(&s).unwrap();
+    let mut bench = plan.bench.clone();
+    bench.params.limits = bench.params.limits.with_max_belt_speed_kph(90.0);
+    let link = Box::new(SimLink::new(bench).unwrap());
+    let e = Rig::new(plan.clone(), link, lockstep()).unwrap_err();
+    assert!(matches!(e, RigError::Refused(_)), "{e}");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("initial_speed_mps = 27.2 m/s") && msg.contains("[0, 25"),
+        "{msg}"
+    );
+
+    let mut plan2 = plan.clone();
+    plan2.demand = absbench_plant::Schedule::constant(3.0e7);
+    let e = Rig::new(plan2, sim_link(&plan), lockstep())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("demand") && e.contains("Pa"), "{e}");
+
+    let mut plan3 = plan.clone();
+    plan3.movements.normal_load = absbench_plant::MovementSchedule {
+        axis: absbench_plant::MovementAxis::Time,
+        schedule: absbench_plant::Schedule::linear(vec![(0.0, 3000.0), (0.01, 4000.0)]).unwrap(),
+    };
+    let e = Rig::new(plan3, sim_link(&plan), lockstep())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("normal_load rate") && e.contains("N/s"), "{e}");
+}
+
+/// A bench that goes silent after `frames` frames (a killed bench), counting commands.
+struct Dying {
+    inner: SimLink,
+    frames_left: u64,
+    commands: u64,
+}
+
+impl BenchLink for Dying {
+    fn description(&self) -> &BenchDescription {
+        self.inner.description()
+    }
+    fn start(&mut self, pace: Pace) -> Result<(), LinkError> {
+        self.inner.start(pace)
+    }
+    fn send_command(&mut self, c: &CommandFrame) -> Result<(), LinkError> {
+        self.commands += 1;
+        self.inner.send_command(c)
+    }
+    fn recv_sensor(&mut self, timeout: Duration) -> Result<Option<SensorFrame>, LinkError> {
+        if self.frames_left == 0 {
+            std::thread::sleep(timeout);
+            return Ok(None);
+        }
+        let f = self.inner.recv_sensor(timeout)?;
+        if f.is_some() {
+            self.frames_left -= 1;
+        }
+        Ok(f)
+    }
+    fn stop(&mut self) -> Result<(), LinkError> {
+        self.inner.stop()
+    }
+    fn stats(&self) -> LinkStats {
+        self.inner.stats()
+    }
+}
+
+#[test]
+fn a_silent_bench_is_detected_within_three_control_periods_and_goes_fail_safe() {
+    let _g = serial();
+    let s = scenario("fig14-dry-wet.toml");
+    let plan = RunPlan::new(&s).unwrap();
+    let engine = BenchEngine::new(plan.bench.clone()).unwrap();
+    let link = Box::new(Dying {
+        inner: SimLink::from_engine(engine),
+        frames_left: 500,
+        commands: 0,
+    });
+    let rig = Rig::new(plan.clone(), link, realtime()).unwrap();
+    let o = run(rig);
+    let End::FailSafe(f) = o.end else {
+        panic!("{:?}", o.end)
+    };
+    assert_eq!(f.kind, FaultKind::SilentBench);
+    let last_t = *o.trace.get(Channel::Time).last().unwrap();
+    // Detected after 3 periods of silence (+ the supervisor's 2-ms period, + slack).
+    assert!(
+        f.at_s - last_t >= 0.03 - 1e-3 && f.at_s - last_t < 0.045,
+        "{} {last_t}",
+        f.at_s
+    );
+    // The data up to the fault are kept.
+    assert!(o.trace.len() >= 450, "{}", o.trace.len());
+    assert!(f.value >= 0.03);
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+#[test]
+fn an_operator_stop_releases_the_valve_and_ends_interrupted() {
+    let _g = serial();
+    let s = scenario("fig14-dry-wet.toml");
+    let plan = RunPlan::new(&s).unwrap();
+    STOP.store(false, Ordering::SeqCst);
+    let rig = Rig::new(
+        plan.clone(),
+        sim_link(&plan),
+        RigOptions {
+            stop: Some(&STOP),
+            ..realtime()
+        },
+    )
+    .unwrap();
+    let t = std::thread::spawn(|| {
+        std::thread::sleep(Duration::from_millis(400));
+        STOP.store(true, Ordering::SeqCst);
+    });
+    let o = run(rig);
+    t.join().unwrap();
+    let End::Interrupted { at_s } = o.end else {
+        panic!("{:?}", o.end)
+    };
+    assert!(at_s > 0.1 && at_s < 2.0, "{at_s}");
+    assert!(!o.trace.is_empty());
+}
+
+/// A controller that commands NaN after 0.3 s: fail-safe, the valve follows the driver.
+#[test]
+fn a_non_finite_command_goes_fail_safe_with_the_demand_on_the_valve() {
+    struct NanLater;
+    impl absbench_core::Controller for NanLater {
+        fn name(&self) -> &'static str {
+            "nan-later"
+        }
+        fn reset(&mut self) {}
+        fn step(
+            &mut self,
+            m: &absbench_core::Measurement,
+            _dt_s: f64,
+            _s: &mut absbench_core::Signals,
+        ) -> absbench_core::BrakeCommand {
+            absbench_core::BrakeCommand {
+                pressure_pa: if m.t_s < 0.3 { 1.0e6 } else { f64::NAN },
+            }
+        }
+    }
+    let _g = serial();
+    let s = scenario("fig14-dry-wet.toml");
+    let plan = RunPlan::new(&s).unwrap();
+    let rig = Rig::with_controller(
+        plan.clone(),
+        sim_link(&plan),
+        Box::new(NanLater),
+        lockstep(),
+    )
+    .unwrap();
+    let o = run(rig);
+    let End::FailSafe(f) = o.end else {
+        panic!("{:?}", o.end)
+    };
+    assert_eq!(f.kind, FaultKind::NonFiniteCommand);
+    assert!((f.at_s - 0.3).abs() < 0.011, "{}", f.at_s);
+    // After the fault the command is the driver's demand, to standstill.
+    let cmd = o.trace.get(Channel::PressureCmd);
+    let demand = o.trace.get(Channel::PressureDemand);
+    let n = o.trace.len();
+    assert_eq!(cmd[n - 1], demand[n - 1]);
+    let fs = o.rig.get("fail_safe").unwrap();
+    assert_eq!(fs[n - 1], 1.0);
+    assert_eq!(fs[0], 0.0);
+}
