@@ -15,6 +15,7 @@ mod fonts;
 mod output;
 #[allow(dead_code)]
 mod signals;
+mod rig_cmd;
 mod sim_cmd;
 mod virtual_bench_cmd;
 
@@ -34,6 +35,8 @@ enum Command {
     /// Closed-loop runs, comparisons and the paper's tests.
     #[command(flatten)]
     Sim(sim_cmd::SimCommand),
+    /// Runs a scenario's test program in real time against a bench (`sim` or `udp://HOST:PORT`).
+    Rig(rig_cmd::RigArgs),
     /// Serves a scenario's bench (surfaces, bench parameters, sensors) over UDP for `rig`.
     VirtualBench(virtual_bench_cmd::VirtualBenchArgs),
 }
@@ -69,6 +72,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Fis(cmd) => fis_cmd::run(cmd),
         Command::Sim(cmd) => sim_cmd::run(cmd),
+        Command::Rig(a) => rig_cmd::run(&a),
         Command::VirtualBench(a) => virtual_bench_cmd::run(&a),
     }
 }

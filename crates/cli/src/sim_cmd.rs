@@ -23,7 +23,9 @@ use anyhow::{Context, bail};
 use clap::{Args, Subcommand, ValueEnum};
 use rayon::prelude::*;
 
-pub(crate) use exec::{Outcome, RunOptions, Status, simulate};
+pub(crate) use exec::{
+    FileSink, Outcome, RunOptions, Status, run_warnings, simulate, write_summary_with,
+};
 
 use crate::output::OutputDir;
 use crate::signals;
@@ -156,7 +158,7 @@ fn parse_kind(name: &str) -> anyhow::Result<ControllerKind> {
 }
 
 /// A scenario name made safe as one folder name.
-fn folder_name(name: &str) -> String {
+pub(crate) fn folder_name(name: &str) -> String {
     let s: String = name
         .chars()
         .map(|c| {
@@ -176,7 +178,7 @@ fn folder_name(name: &str) -> String {
 
 /// Prepares an output folder for `command`, clearing what absbench wrote there before, so that
 /// two runs never mix; from here on SIGINT and SIGTERM stop the runs cooperatively.
-fn prepare_out(path: &Path, command: &str, force: bool) -> anyhow::Result<OutputDir> {
+pub(crate) fn prepare_out(path: &Path, command: &str, force: bool) -> anyhow::Result<OutputDir> {
     signals::install()?;
     let dir = OutputDir::prepare(path, command, force)?;
     dir.clear_owned()?;

@@ -29,6 +29,8 @@ pub(crate) enum Status {
     Failed,
     /// Stopped by SIGINT or SIGTERM.
     Interrupted,
+    /// A fault during a real-time test: the valve followed the driver, the actuators held.
+    FailSafe,
 }
 
 /// A finished (or partial) run with its metrics.
@@ -60,6 +62,9 @@ struct SummaryFile<'a> {
     /// The metrics (of the rows so far; of no rows while `running`).
     #[serde(flatten)]
     metrics: &'a Summary,
+    /// What a command adds (the rig's timing and counters), after the metrics.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    extra: Option<&'a serde_json::Map<String, serde_json::Value>>,
 }
 
 /// Options of a run on disk.
@@ -71,7 +76,7 @@ pub(crate) struct RunOptions {
 }
 
 /// A trace file being streamed, in either format.
-enum FileSink {
+pub(crate) enum FileSink {
     Csv(CsvSink<StreamingFile>),
     Parquet(Box<ParquetSink<StreamingFile>>),
 }
@@ -101,21 +106,31 @@ impl TraceSink for FileSink {
 
 impl FileSink {
     fn open(dir: &OutputDir, format: TraceFormat) -> anyhow::Result<FileSink> {
-        let rel = format!("trace.{}", format.extension());
+        Self::open_named(dir, "trace", format, &trace_channel_names())
+    }
+
+    /// Opens `STEM.csv` (or `.parquet`) in `dir` with the given columns, streaming to its
+    /// `.partial` name until [`FileSink::close`].
+    pub(crate) fn open_named(
+        dir: &OutputDir,
+        stem: &str,
+        format: TraceFormat,
+        names: &[&str],
+    ) -> anyhow::Result<FileSink> {
+        let rel = format!("{stem}.{}", format.extension());
         let file = dir.create_streaming(Path::new(&rel))?;
-        let names = trace_channel_names();
         let path = file.partial_path().to_path_buf();
         let ctx = |e: std::io::Error| anyhow::anyhow!("writing {}: {e}", path.display());
         Ok(match format {
-            TraceFormat::Csv => FileSink::Csv(CsvSink::new(file, &names).map_err(ctx)?),
+            TraceFormat::Csv => FileSink::Csv(CsvSink::new(file, names).map_err(ctx)?),
             TraceFormat::Parquet => {
-                FileSink::Parquet(Box::new(ParquetSink::new(file, &names).map_err(ctx)?))
+                FileSink::Parquet(Box::new(ParquetSink::new(file, names).map_err(ctx)?))
             }
         })
     }
 
     /// Ends the file and renames it into place.
-    fn close(mut self) -> anyhow::Result<()> {
+    pub(crate) fn close(mut self) -> anyhow::Result<()> {
         self.finish()?;
         let file = match self {
             Self::Csv(s) => s.into_inner()?,
@@ -127,12 +142,22 @@ impl FileSink {
 }
 
 fn write_summary(dir: &OutputDir, o: &Outcome) -> anyhow::Result<()> {
+    write_summary_with(dir, o, None)
+}
+
+/// Writes `summary.json` of `o`, with a command's own keys after the metrics.
+pub(crate) fn write_summary_with(
+    dir: &OutputDir,
+    o: &Outcome,
+    extra: Option<&serde_json::Map<String, serde_json::Value>>,
+) -> anyhow::Result<()> {
     let file = SummaryFile {
         status: o.status,
         reason: o.error.as_deref(),
         at_s: o.at_s,
         warnings: &o.warnings,
         metrics: &o.summary,
+        extra,
     };
     let text = serde_json::to_string_pretty(&file)? + "\n";
     dir.write_atomic(Path::new("summary.json"), text.as_bytes())?;
@@ -149,7 +174,7 @@ pub(crate) fn fault_kinds(bits: u32) -> Vec<&'static str> {
 }
 
 /// The run's own warnings: no standstill, a poor speed estimate, controller faults.
-fn run_warnings(trace: &Trace, summary: &Summary) -> Vec<String> {
+pub(crate) fn run_warnings(trace: &Trace, summary: &Summary) -> Vec<String> {
     let mut w = Vec::new();
     if !summary.stopped {
         w.push(format!(
