@@ -2,6 +2,7 @@
 
 mod fis;
 mod output;
+mod rig;
 mod robust;
 mod signals;
 mod sim;
