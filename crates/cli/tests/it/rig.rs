@@ -36,6 +36,25 @@ fn shortened(dir: &Path, name: &str, duration_s: f64) -> PathBuf {
     p
 }
 
+/// The `absbench` binary, under SCHED_FIFO (`chrt -f 40`) where the system allows it: a virtual
+/// bench is a real-time process, and on a machine shared with parallel tests a normal-priority
+/// bench can stall for more than 3 control periods, which the rig rightly treats as a fault.
+fn absbench_rt() -> Command {
+    let ok = Command::new("chrt")
+        .args(["-f", "40", "true"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if ok {
+        let mut c = Command::new("chrt");
+        c.args(["-f", "40"]).arg(env!("CARGO_BIN_EXE_absbench"));
+        c
+    } else {
+        absbench()
+    }
+}
+
 /// A spawned virtual bench; killed when dropped.
 struct Bench {
     child: Option<Child>,
@@ -47,7 +66,7 @@ impl Bench {
     fn spawn(scenario: &Path, extra: &[&str]) -> Bench {
         let dir = tempfile::tempdir().unwrap();
         let port_file = dir.path().join("port");
-        let child = absbench()
+        let child = absbench_rt()
             .arg("virtual-bench")
             .arg(scenario)
             .args(["--listen", "127.0.0.1:0", "--port-file"])
