@@ -13,9 +13,9 @@ mod fonts;
 // Used by the streaming `run`/`compare`/`paper` (sim_cmd), being rewritten beside these.
 #[allow(dead_code)]
 mod output;
+mod rig_cmd;
 #[allow(dead_code)]
 mod signals;
-mod rig_cmd;
 mod sim_cmd;
 mod virtual_bench_cmd;
 

@@ -209,7 +209,9 @@ fn extra_keys(a: &RigArgs, r: &RigOutcome) -> Map<String, Value> {
         serde_json::to_value(&r.timing).unwrap_or(Value::Null),
     );
     let fault = match &r.end {
-        End::FailSafe(f) => json!({ "kind": format!("{:?}", f.kind), "value": f.value, "at_s": f.at_s }),
+        End::FailSafe(f) => {
+            json!({ "kind": format!("{:?}", f.kind), "value": f.value, "at_s": f.at_s })
+        }
         _ => Value::Null,
     };
     m.insert(

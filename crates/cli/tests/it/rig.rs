@@ -172,14 +172,27 @@ fn lockstep_in_process_and_over_udp_gives_the_offline_trace_bit_for_bit() {
 fn within_tolerances(name: &str, a: &serde_json::Value, b: &serde_json::Value) {
     let f = |j: &serde_json::Value, k: &str| j[k].as_f64().unwrap_or(f64::NAN);
     let (da, db) = (f(a, "stopping_distance_m"), f(b, "stopping_distance_m"));
-    assert!((da - db).abs() <= 0.02 * da, "{name}: stopping distance {db} vs {da}");
+    assert!(
+        (da - db).abs() <= 0.02 * da,
+        "{name}: stopping distance {db} vs {da}"
+    );
     let (ea, eb) = (f(a, "adhesion_utilization"), f(b, "adhesion_utilization"));
-    assert!((ea - eb).abs() <= 0.02, "{name}: adhesion utilisation {eb} vs {ea}");
-    let (sa, sb) = (a["segments"].as_array().unwrap(), b["segments"].as_array().unwrap());
+    assert!(
+        (ea - eb).abs() <= 0.02,
+        "{name}: adhesion utilisation {eb} vs {ea}"
+    );
+    let (sa, sb) = (
+        a["segments"].as_array().unwrap(),
+        b["segments"].as_array().unwrap(),
+    );
     assert_eq!(sa.len(), sb.len());
     for (x, y) in sa.iter().zip(sb) {
         let (p, q) = (f(x, "slip_p50"), f(y, "slip_p50"));
-        assert!((p - q).abs() <= 0.01, "{name}: slip p50 {} {q} vs {p}", x["road"]);
+        assert!(
+            (p - q).abs() <= 0.01,
+            "{name}: slip p50 {} {q} vs {p}",
+            x["road"]
+        );
     }
     assert_eq!(f(a, "wheel_lock_time_s"), 0.0);
     assert_eq!(f(b, "wheel_lock_time_s"), 0.0, "{name}: the wheel locked");
@@ -205,7 +218,11 @@ fn real_time_over_udp_is_faithful_to_the_offline_run() {
         assert!(t["wakeup_jitter_p50_us"].as_f64().unwrap() < 5_000.0, "{t}");
         assert!(t["control_steps"].as_u64().unwrap() > 300, "{t}");
         let rig_csv = std::fs::read_to_string(out.join("rig.csv")).unwrap();
-        assert!(rig_csv.starts_with("t_s,frame_seq,frame_tick"), "{}", &rig_csv[..60]);
+        assert!(
+            rig_csv.starts_with("t_s,frame_seq,frame_tick"),
+            "{}",
+            &rig_csv[..60]
+        );
     }
 }
 
@@ -214,14 +231,26 @@ fn an_unreachable_bench_is_named_within_two_seconds_with_exit_2() {
     let _g = serial();
     let tmp = tempfile::tempdir().unwrap();
     // A port nobody listens on: bound, then freed.
-    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
     let addr = format!("udp://127.0.0.1:{port}");
     let t0 = Instant::now();
-    let (o, _, err) = run(&mut rig(&paper("fig14-dry-wet.toml"), &addr, &tmp.path().join("o"), &[]));
+    let (o, _, err) = run(&mut rig(
+        &paper("fig14-dry-wet.toml"),
+        &addr,
+        &tmp.path().join("o"),
+        &[],
+    ));
     let waited = t0.elapsed();
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains(&format!("127.0.0.1:{port}")), "{err}");
-    assert!(waited < Duration::from_secs(2) + Duration::from_millis(900), "{waited:?}");
+    assert!(
+        waited < Duration::from_secs(2) + Duration::from_millis(900),
+        "{waited:?}"
+    );
 }
 
 #[test]
@@ -250,8 +279,19 @@ fn a_bench_killed_mid_test_ends_fail_safe_with_the_data_kept() {
     assert_eq!(j["rig"]["fault"]["kind"], "SilentBench");
     // The data up to the fault: rows to within 3 control periods (+ slack) of at_s.
     let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
-    let last_t: f64 = csv.lines().last().unwrap().split(',').next().unwrap().parse().unwrap();
-    assert!(at_s - last_t >= 0.029 && at_s - last_t < 0.05, "{at_s} {last_t}");
+    let last_t: f64 = csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        at_s - last_t >= 0.029 && at_s - last_t < 0.05,
+        "{at_s} {last_t}"
+    );
     assert!(csv.lines().count() > 400);
 }
 
@@ -270,7 +310,11 @@ fn five_percent_of_frames_dropped_the_test_completes_without_lock_and_counts_the
     let lost = j["timing"]["frames_lost"].as_u64().unwrap();
     let received = j["timing"]["frames_received"].as_u64().unwrap();
     let share = lost as f64 / (lost + received) as f64;
-    assert!(share > 0.02 && share < 0.09, "{lost} of {}", lost + received);
+    assert!(
+        share > 0.02 && share < 0.09,
+        "{lost} of {}",
+        lost + received
+    );
     assert_eq!(j["rig"]["frames_lost"].as_u64(), Some(lost));
 }
 
@@ -307,7 +351,9 @@ fn a_test_outside_the_bench_ranges_is_refused_and_the_bench_sees_no_command() {
     let (o, _, err) = run(&mut rig(&s, &bench.addr, &tmp.path().join("o"), &[]));
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
-        err.contains("refused") && err.contains("initial_speed_mps = 60 m/s") && err.contains("[0, 55.5"),
+        err.contains("refused")
+            && err.contains("initial_speed_mps = 60 m/s")
+            && err.contains("[0, 55.5"),
         "{err}"
     );
     std::thread::sleep(Duration::from_millis(100));
@@ -334,7 +380,10 @@ fn sigint_releases_the_valve_and_exits_130_with_the_data_written() {
         std::thread::sleep(Duration::from_millis(10));
     }
     std::thread::sleep(Duration::from_millis(500));
-    let k = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let k = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
     assert!(k.success());
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
