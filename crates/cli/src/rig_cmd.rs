@@ -140,9 +140,15 @@ pub fn run(a: &RigArgs) -> anyhow::Result<ExitCode> {
     o.status = status;
     o.error = reason;
     o.at_s = result.at_s();
-    if let (Some(e), Status::Completed) = (&close_error, o.status) {
+    // A trace that could not be written (a full disk) stays under its `.partial` name.
+    let write_error = result
+        .sink_error
+        .as_ref()
+        .map(|e| format!("writing the trace: {e}"))
+        .or(close_error);
+    if let (Some(e), Status::Completed) = (write_error, o.status) {
         o.status = Status::Failed;
-        o.error = Some(e.clone());
+        o.error = Some(e);
     }
     o.summary = metrics::summarize(
         &result.trace,

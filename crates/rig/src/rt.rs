@@ -86,8 +86,9 @@ pub fn set_fifo(priority: i32) -> Result<(), String> {
 }
 
 /// Locks the process's memory (`mlockall(MCL_CURRENT | MCL_FUTURE)`) when the memory-lock limit
-/// allows it without bound; with a finite limit it does not try, since every later allocation past
-/// the limit would then fail.
+/// allows it without bound, or when running as root (whose `CAP_IPC_LOCK` lifts the limit); with
+/// a finite limit and no privilege it does not try, since every later allocation past the limit
+/// would then fail.
 ///
 /// # Errors
 ///
@@ -95,8 +96,9 @@ pub fn set_fifo(priority: i32) -> Result<(), String> {
 pub fn lock_memory() -> Result<(), String> {
     use nix::sys::mman::{MlockAllFlags, mlockall};
     use nix::sys::resource::{RLIM_INFINITY, Resource, getrlimit};
+    let root = nix::unistd::geteuid().is_root();
     match getrlimit(Resource::RLIMIT_MEMLOCK) {
-        Ok((soft, _)) if soft == RLIM_INFINITY => {
+        Ok((soft, _)) if soft == RLIM_INFINITY || root => {
             mlockall(MlockAllFlags::MCL_CURRENT | MlockAllFlags::MCL_FUTURE)
                 .map_err(|e| format!("memory not locked: mlockall failed ({})", e.desc()))
         }

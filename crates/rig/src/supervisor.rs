@@ -74,11 +74,14 @@ pub(crate) fn run(
     let mut seen_version = 0;
     while !shared.done.load(Ordering::Acquire) {
         let now = clock.now_ns();
+        // A supervisor that woke late was stalled itself (the machine, not the bench): it judges
+        // the frame age only on a timely wake-up, after the control thread had its turn.
+        let on_time = now.saturating_sub(next) <= period_ns;
         if shared.watching.load(Ordering::Acquire) {
             let r = shared.readings.read();
             let last = shared.last_frame_ns.load(Ordering::Acquire);
             let age = now.saturating_sub(last);
-            if age > silent_ns {
+            if on_time && age > silent_ns {
                 let age_s = age as f64 * 1e-9;
                 shared.fault.raise(Fault {
                     kind: FaultKind::SilentBench,

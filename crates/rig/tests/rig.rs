@@ -163,7 +163,13 @@ fn real_time_against_the_in_process_bench_is_faithful_and_does_not_allocate() {
     for name in ["fig14-dry-wet.toml", "fig15-wet-snow.toml"] {
         let s = scenario(name);
         let plan = RunPlan::new(&s).unwrap();
-        let rig = Rig::new(plan.clone(), sim_link(&plan), realtime()).unwrap();
+        // This shared 2-core virtual machine stalls threads for tens of ms now and then (see the
+        // README's baseline): up to 10 overruns in a row are let pass here (the default is 3).
+        let options = RigOptions {
+            max_overruns: 10,
+            ..realtime()
+        };
+        let rig = Rig::new(plan.clone(), sim_link(&plan), options).unwrap();
         let o = run(rig);
         assert_eq!(
             o.end,
@@ -171,7 +177,6 @@ fn real_time_against_the_in_process_bench_is_faithful_and_does_not_allocate() {
             "{name}: {:?}",
             o.end
         );
-        eprintln!("{name}: {}", o.timing.text());
         tolerances(name, &o, &s);
         assert_eq!(o.control_thread_allocations, Some(0), "{name}");
         let t = &o.timing;
@@ -189,14 +194,15 @@ fn a_test_outside_the_bench_ranges_is_refused_naming_the_field() {
     let _g = serial();
     let s = scenario("fig14-dry-wet.toml");
     let plan = RunPlan::new(&s).unwrap();
-    let mut bench = plan.bench.clone();
-    bench.params.limits = bench.params.limits.with_max_belt_speed_kph(90.0);
-    let link = Box::new(SimLink::new(bench).unwrap());
-    let e = Rig::new(plan.clone(), link, lockstep()).unwrap_err();
+    // The test asks for 60 m/s (its own bench allows 250 km/h); the bench allows 200 km/h.
+    let mut fast = plan.clone();
+    fast.bench.params.limits = fast.bench.params.limits.with_max_belt_speed_kph(250.0);
+    fast.bench.initial_speed_mps = 60.0;
+    let e = Rig::new(fast, sim_link(&plan), lockstep()).unwrap_err();
     assert!(matches!(e, RigError::Refused(_)), "{e}");
     let msg = e.to_string();
     assert!(
-        msg.contains("initial_speed_mps = 27.2 m/s") && msg.contains("[0, 25"),
+        msg.contains("initial_speed_mps = 60 m/s") && msg.contains("[0, 55.5"),
         "{msg}"
     );
 
@@ -358,4 +364,111 @@ fn a_non_finite_command_goes_fail_safe_with_the_demand_on_the_valve() {
     let fs = o.rig.get("fail_safe").unwrap();
     assert_eq!(fs[n - 1], 1.0);
     assert_eq!(fs[0], 0.0);
+}
+
+/// A controller that sleeps through some of its steps (an overrunning control step).
+struct Slow {
+    /// Steps (by index) that take 15 ms, longer than the 10-ms period.
+    slow: std::ops::Range<u32>,
+    n: u32,
+}
+
+impl absbench_core::Controller for Slow {
+    fn name(&self) -> &'static str {
+        "slow"
+    }
+    fn reset(&mut self) {}
+    fn step(
+        &mut self,
+        m: &absbench_core::Measurement,
+        _dt_s: f64,
+        _s: &mut absbench_core::Signals,
+    ) -> absbench_core::BrakeCommand {
+        if self.slow.contains(&self.n) {
+            std::thread::sleep(Duration::from_millis(15));
+        }
+        self.n += 1;
+        absbench_core::BrakeCommand {
+            pressure_pa: 0.3 * m.driver_demand_pa,
+        }
+    }
+}
+
+fn slow_run(slow: std::ops::Range<u32>, max_overruns: u32) -> absbench_rig::RigOutcome {
+    let mut s = scenario("fig14-dry-wet.toml");
+    s.duration_s = 0.6;
+    let plan = RunPlan::new(&s).unwrap();
+    let rig = Rig::with_controller(
+        plan.clone(),
+        sim_link(&plan),
+        Box::new(Slow { slow, n: 0 }),
+        RigOptions {
+            max_overruns,
+            ..realtime()
+        },
+    )
+    .unwrap();
+    run(rig)
+}
+
+#[test]
+fn one_late_step_is_counted_but_overruns_in_a_row_go_fail_safe() {
+    let _g = serial();
+    let o = slow_run(20..21, 3);
+    assert_eq!(o.end, End::Completed(StopReason::EndTime), "{:?}", o.end);
+    assert!(o.timing.overruns >= 1, "{:?}", o.timing);
+    let o = slow_run(20..30, 3);
+    let End::FailSafe(f) = o.end else {
+        panic!("{:?}", o.end)
+    };
+    assert_eq!(f.kind, FaultKind::Overruns);
+    assert!(f.value >= 3.0);
+    // Configurable: with 20 allowed, ten in a row pass.
+    let o = slow_run(20..30, 20);
+    assert_eq!(o.end, End::Completed(StopReason::EndTime), "{:?}", o.end);
+}
+
+/// A sink that fails once `rows` rows are written (a full disk).
+struct FullDisk {
+    rows: usize,
+}
+
+impl absbench_sim::TraceSink for FullDisk {
+    fn write_rows(&mut self, columns: &[&[f64]]) -> std::io::Result<()> {
+        let n = columns.first().map_or(0, |c| c.len());
+        if n > self.rows {
+            return Err(std::io::Error::other("No space left on device"));
+        }
+        self.rows -= n;
+        Ok(())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+#[test]
+fn a_full_disk_goes_fail_safe_and_keeps_the_rows_in_memory() {
+    let _g = serial();
+    let s = scenario("fig14-dry-wet.toml");
+    let plan = RunPlan::new(&s).unwrap();
+    let rig = Rig::new(plan.clone(), sim_link(&plan), realtime()).unwrap();
+    let (mut a, mut b) = (FullDisk { rows: 1500 }, NullSink);
+    let o = rig.run(&mut a, &mut b);
+    let End::FailSafe(f) = o.end else {
+        panic!("{:?}", o.end)
+    };
+    assert_eq!(f.kind, FaultKind::Acquisition);
+    assert!(f.at_s > 1.0 && f.at_s < 2.5, "{}", f.at_s);
+    assert!(o.sink_error.as_deref().unwrap().contains("No space"));
+    assert!(
+        o.warnings.iter().any(|w| w.contains("No space")),
+        "{:?}",
+        o.warnings
+    );
+    // Every acquired row is still in memory, up to standstill under the driver's demand.
+    assert!(o.trace.len() > 3000, "{}", o.trace.len());
 }

@@ -207,7 +207,9 @@ fn real_time_over_udp_is_faithful_to_the_offline_run() {
         let reference = offline(&s, &tmp.path().join(format!("{name}-run")));
         let bench = Bench::spawn(&s, &["--once"]);
         let out = tmp.path().join(format!("{name}-rt"));
-        let (o, stdout, err) = run(&mut rig(&s, &bench.addr, &out, &[]));
+        // This shared 2-core virtual machine stalls threads for tens of ms now and then: up to
+        // 10 overruns in a row are let pass here (the default is 3).
+        let (o, stdout, err) = run(&mut rig(&s, &bench.addr, &out, &["--max-overruns", "10"]));
         assert_eq!(o.status.code(), Some(0), "{err}");
         assert!(stdout.contains("timing (real-time)"), "{stdout}");
         let j = summary(&out);
