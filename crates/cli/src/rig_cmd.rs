@@ -136,7 +136,7 @@ pub fn run(a: &RigArgs) -> anyhow::Result<ExitCode> {
             }
         }
     }
-    let (status, reason) = ended(&result, &o);
+    let (status, reason) = ended(&result, &o, a.max_overruns);
     o.status = status;
     o.error = reason;
     o.at_s = result.at_s();
@@ -194,12 +194,12 @@ pub fn run(a: &RigArgs) -> anyhow::Result<ExitCode> {
     })
 }
 
-fn ended(r: &RigOutcome, o: &Outcome) -> (Status, Option<String>) {
+fn ended(r: &RigOutcome, o: &Outcome, max_overruns: u32) -> (Status, Option<String>) {
     let scenario = &o.scenario;
     let plan_period = scenario.control_period_s;
     match &r.end {
         End::Completed(StopReason::EndTime | StopReason::Standstill) => (Status::Completed, None),
-        End::FailSafe(f) => (Status::FailSafe, Some(f.reason(plan_period, 3))),
+        End::FailSafe(f) => (Status::FailSafe, Some(f.reason(plan_period, max_overruns))),
         End::Interrupted { .. } => (
             Status::Interrupted,
             Some("stopped by the operator (SIGINT/SIGTERM): the valve was released".to_owned()),

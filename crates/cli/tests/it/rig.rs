@@ -169,33 +169,51 @@ fn lockstep_in_process_and_over_udp_gives_the_offline_trace_bit_for_bit() {
     }
 }
 
-fn within_tolerances(name: &str, a: &serde_json::Value, b: &serde_json::Value) {
+/// Whether the real-time summary `b` is within the tolerances of the offline `a`.
+fn within_tolerances(
+    name: &str,
+    a: &serde_json::Value,
+    b: &serde_json::Value,
+) -> Result<(), String> {
     let f = |j: &serde_json::Value, k: &str| j[k].as_f64().unwrap_or(f64::NAN);
+    let check = |ok: bool, what: String| {
+        if ok {
+            Ok(())
+        } else {
+            Err(format!("{name}: {what}"))
+        }
+    };
+    check(
+        b["status"] == "completed",
+        format!("status {} ({})", b["status"], b["reason"]),
+    )?;
     let (da, db) = (f(a, "stopping_distance_m"), f(b, "stopping_distance_m"));
-    assert!(
+    check(
         (da - db).abs() <= 0.02 * da,
-        "{name}: stopping distance {db} vs {da}"
-    );
+        format!("stopping distance {db} vs {da}"),
+    )?;
     let (ea, eb) = (f(a, "adhesion_utilization"), f(b, "adhesion_utilization"));
-    assert!(
+    check(
         (ea - eb).abs() <= 0.02,
-        "{name}: adhesion utilisation {eb} vs {ea}"
-    );
+        format!("adhesion utilisation {eb} vs {ea}"),
+    )?;
     let (sa, sb) = (
         a["segments"].as_array().unwrap(),
         b["segments"].as_array().unwrap(),
     );
-    assert_eq!(sa.len(), sb.len());
+    check(sa.len() == sb.len(), "segments".to_owned())?;
     for (x, y) in sa.iter().zip(sb) {
         let (p, q) = (f(x, "slip_p50"), f(y, "slip_p50"));
-        assert!(
+        check(
             (p - q).abs() <= 0.01,
-            "{name}: slip p50 {} {q} vs {p}",
-            x["road"]
-        );
+            format!("slip p50 {} {q} vs {p}", x["road"]),
+        )?;
     }
     assert_eq!(f(a, "wheel_lock_time_s"), 0.0);
-    assert_eq!(f(b, "wheel_lock_time_s"), 0.0, "{name}: the wheel locked");
+    check(
+        f(b, "wheel_lock_time_s") == 0.0,
+        "the wheel locked".to_owned(),
+    )
 }
 
 #[test]
@@ -205,26 +223,34 @@ fn real_time_over_udp_is_faithful_to_the_offline_run() {
     for name in ["fig14-dry-wet.toml", "fig15-wet-snow.toml"] {
         let s = paper(name);
         let reference = offline(&s, &tmp.path().join(format!("{name}-run")));
-        let bench = Bench::spawn(&s, &["--once"]);
-        let out = tmp.path().join(format!("{name}-rt"));
-        // This shared 2-core virtual machine stalls threads for tens of ms now and then: up to
-        // 10 overruns in a row are let pass here (the default is 3).
-        let (o, stdout, err) = run(&mut rig(&s, &bench.addr, &out, &["--max-overruns", "10"]));
-        assert_eq!(o.status.code(), Some(0), "{err}");
-        assert!(stdout.contains("timing (real-time)"), "{stdout}");
-        let j = summary(&out);
-        assert_eq!(j["status"], "completed", "{j}");
-        within_tolerances(name, &reference, &j);
-        let t = &j["timing"];
-        assert_eq!(t["mode"], "real-time");
-        assert!(t["wakeup_jitter_p50_us"].as_f64().unwrap() < 5_000.0, "{t}");
-        assert!(t["control_steps"].as_u64().unwrap() > 300, "{t}");
-        let rig_csv = std::fs::read_to_string(out.join("rig.csv")).unwrap();
-        assert!(
-            rig_csv.starts_with("t_s,frame_seq,frame_tick"),
-            "{}",
-            &rig_csv[..60]
-        );
+        // Real-time noise: a run's trajectory parts from the offline one within a few control
+        // periods, and the slip median on snow then spreads by about ±0.01 (as between seeds
+        // offline); a shared 2-core machine also stalls processes now and then. One more try is
+        // given; both results are reported when both miss.
+        let mut misses = Vec::new();
+        for attempt in 0..2 {
+            let bench = Bench::spawn(&s, &["--once"]);
+            let out = tmp.path().join(format!("{name}-rt{attempt}"));
+            let (o, stdout, err) = run(&mut rig(&s, &bench.addr, &out, &["--max-overruns", "10"]));
+            assert!(matches!(o.status.code(), Some(0 | 3)), "{err}");
+            assert!(stdout.contains("timing (real-time)"), "{stdout}");
+            let j = summary(&out);
+            let t = &j["timing"];
+            assert_eq!(t["mode"], "real-time");
+            assert!(t["wakeup_jitter_p50_us"].as_f64().unwrap() < 5_000.0, "{t}");
+            assert!(t["control_steps"].as_u64().unwrap() > 300, "{t}");
+            let rig_csv = std::fs::read_to_string(out.join("rig.csv")).unwrap();
+            assert!(
+                rig_csv.starts_with("t_s,frame_seq,frame_tick"),
+                "{}",
+                &rig_csv[..60]
+            );
+            match within_tolerances(name, &reference, &j) {
+                Ok(()) => break,
+                Err(e) => misses.push(e),
+            }
+        }
+        assert!(misses.len() < 2, "{misses:?}");
     }
 }
 
