@@ -1,6 +1,6 @@
 //! The supervisor during the test: its own thread and period, watching the frame age, the
 //! readings' plausibility, the controller's fault flags and the control steps' overruns; it raises
-//! a fault through the [`FaultCell`] and the control thread goes fail-safe at its next step.
+//! a fault through the [`FaultCell`](crate::fault::FaultCell) and the control thread goes fail-safe at its next step.
 
 use std::sync::atomic::Ordering;
 
