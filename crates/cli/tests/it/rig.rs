@@ -395,7 +395,8 @@ fn sigint_releases_the_valve_and_exits_130_with_the_data_written() {
     let tmp = tempfile::tempdir().unwrap();
     let s = paper("fig14-dry-wet.toml");
     let out = tmp.path().join("o");
-    let child = rig(&s, "sim", &out, &[])
+    let bench = Bench::spawn(&s, &["--once"]);
+    let child = rig(&s, &bench.addr, &out, &[])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -422,8 +423,14 @@ fn sigint_releases_the_valve_and_exits_130_with_the_data_written() {
     assert!(j["reason"].as_str().unwrap().contains("released"));
     let at_s = j["at_s"].as_f64().unwrap();
     assert!(at_s > 0.2 && at_s < 3.0, "{at_s}");
-    // The rows up to the stop are on disk; the last command the rig recorded was the controller's,
-    // and the release itself follows it (zero voltage).
+    // The rows up to the stop are on disk.
     let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
     assert!(csv.lines().count() > 100);
+    // The bench was stopped by the rig (which releases the valve), not by its watchdog.
+    std::thread::sleep(Duration::from_millis(200));
+    let log = bench.kill();
+    assert!(
+        log.contains("stopped by the rig") && log.contains("0 watchdog trips"),
+        "{log}"
+    );
 }
