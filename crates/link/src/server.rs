@@ -20,12 +20,7 @@ use crate::{BenchDescription, BenchEngine, CommandFrame, LinkError, Pace, RealTi
 const BLOCKING_SLICE: Duration = Duration::from_millis(50);
 /// Longest sleep between wake-ups in real time: a command is applied at most this late.
 pub const WAKE_MAX: Duration = Duration::from_micros(200);
-/// Shortest control period a real-time test may ask for.
-pub const MIN_CONTROL_PERIOD: Duration = Duration::from_millis(1);
-/// Longest control period a real-time test may ask for.
-pub const MAX_CONTROL_PERIOD: Duration = Duration::from_secs(1);
-/// Most plant ticks per lockstep command or frame.
-pub const MAX_LOCKSTEP_TICKS: u64 = 1_000_000;
+pub use crate::{MAX_CONTROL_PERIOD, MAX_LOCKSTEP_TICKS, MIN_CONTROL_PERIOD};
 
 /// How the virtual bench serves.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -129,7 +124,6 @@ pub enum ServeEnd {
 }
 
 /// A simulated bench served over UDP.
-#[derive(Debug)]
 pub struct VirtualBench {
     socket: UdpSocket,
     template: BenchEngine,
@@ -141,6 +135,16 @@ pub struct VirtualBench {
     buf: [u8; MAX_DATAGRAM],
     control_seq: u64,
     t0: Instant,
+}
+
+impl std::fmt::Debug for VirtualBench {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("VirtualBench")
+            .field("socket", &self.socket)
+            .field("options", &self.options)
+            .field("malformed", &self.malformed)
+            .finish_non_exhaustive()
+    }
 }
 
 /// The rig being served.
@@ -219,7 +223,7 @@ impl VirtualBench {
         events: &mut dyn FnMut(ServerEvent<'_>),
     ) -> Result<ServeEnd, LinkError> {
         loop {
-            let Some(peer) = self.wait_hello(stop, events)? else {
+            let Some(peer) = self.wait_hello(stop)? else {
                 return Ok(ServeEnd::Interrupted);
             };
             events(ServerEvent::Session {
@@ -366,11 +370,7 @@ impl VirtualBench {
 
     /// Waits for a HELLO; answers WELCOME with a new session. Late STOPs of the previous session
     /// get its STOPPED again; anything else is counted as malformed.
-    fn wait_hello(
-        &mut self,
-        stop: &AtomicBool,
-        _events: &mut dyn FnMut(ServerEvent<'_>),
-    ) -> Result<Option<Peer>, LinkError> {
+    fn wait_hello(&mut self, stop: &AtomicBool) -> Result<Option<Peer>, LinkError> {
         self.set_blocking(true)?;
         loop {
             if stop.load(Ordering::Relaxed) {
@@ -456,29 +456,7 @@ impl VirtualBench {
                 "this virtual bench serves real-time tests (start it with --lockstep for lockstep)"
                     .into(),
             ),
-            Pace::RealTime { control_period } => {
-                if (MIN_CONTROL_PERIOD..=MAX_CONTROL_PERIOD).contains(&control_period) {
-                    Ok(())
-                } else {
-                    Err(format!(
-                        "control period {control_period:?} is outside [{MIN_CONTROL_PERIOD:?}, {MAX_CONTROL_PERIOD:?}]"
-                    ))
-                }
-            }
-            Pace::Lockstep {
-                ticks_per_command,
-                ticks_per_frame,
-            } => {
-                let ok = |t: u64| (1..=MAX_LOCKSTEP_TICKS).contains(&t);
-                if ok(ticks_per_command) && ok(ticks_per_frame) {
-                    Ok(())
-                } else {
-                    Err(format!(
-                        "lockstep ticks per command {ticks_per_command} and per frame {ticks_per_frame} \
-                         must lie in [1, {MAX_LOCKSTEP_TICKS}]"
-                    ))
-                }
-            }
+            _ => pace.validate(),
         }
     }
 
