@@ -163,7 +163,7 @@ fn tolerances(
     for (ga, gb) in a.segments.iter().zip(&b.segments) {
         if let (Some(x), Some(y)) = (ga.slip_p50, gb.slip_p50) {
             check(
-                (x - y).abs() <= 0.01,
+                (x - y).abs() <= slip_tol,
                 format!("slip p50 {} {y} vs {x}", ga.road),
             )?;
         }
@@ -180,8 +180,9 @@ fn real_time_against_the_in_process_bench_is_faithful_and_does_not_allocate() {
         let plan = RunPlan::new(&s).unwrap();
         // The tolerances (slip median within 0.01 per segment) are for a bench in another
         // process (the CLI tests); in process the bench thread shares the rig's process and
-        // cores, and runs here moved the slip median on wet asphalt by up to ±0.015: 0.03 here. A shared 2-core machine also stalls threads now and then (up to
-        // 10 overruns in a row are let pass here; the default is 3): one more try is given.
+        // cores, and runs here moved the slip median on wet asphalt by up to ±0.015: 0.03 here.
+        // A shared 2-core machine also stalls threads now and then (up to 10 overruns in a row
+        // are let pass here; the default is 3): one more try is given.
         let mut misses = Vec::new();
         for _ in 0..2 {
             let options = RigOptions {
