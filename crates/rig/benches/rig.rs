@@ -81,6 +81,13 @@ fn run_rig(plan: RunPlan, addr: &str, options: RigOptions) -> absbench_rig::RigO
     rig.run(&mut a, &mut b)
 }
 
+fn spin_us() -> u32 {
+    std::env::var("RIG_SPIN_US")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(absbench_rig::DEFAULT_SPIN_US)
+}
+
 fn jitter(secs: f64, fifo: bool) {
     let (mut c, addr) = spawn_bench("realtime", fifo);
     let o = run_rig(
@@ -90,14 +97,16 @@ fn jitter(secs: f64, fifo: bool) {
             mode: Mode::RealTime,
             realtime_priority: fifo,
             lock_memory: fifo,
+            spin_us: spin_us(),
             ..RigOptions::default()
         },
     );
     let _ = c.wait();
     let t = &o.timing;
     println!(
-        "jitter {secs} s, SCHED_FIFO {}: {} steps, wake-up jitter p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs, \
+        "jitter {secs} s, spin {} µs, SCHED_FIFO {}: {} steps, wake-up jitter p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs, \
          deadline misses {}, overruns {}, frames lost {} ({:?}){}",
+        spin_us(),
         if fifo { "requested" } else { "off" },
         t.control_steps,
         t.wakeup_jitter_p50_us.unwrap_or(f64::NAN),

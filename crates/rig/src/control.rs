@@ -63,6 +63,7 @@ pub(crate) struct ControlLoop<'a> {
     pub ring: rtrb::Producer<Row>,
     pub stop: Option<&'a AtomicBool>,
     pub alloc_probe: Option<fn() -> u64>,
+    pub spin_ns: u64,
     pub measured: Measured,
     // Held between control instants, as the runner holds them.
     meas: Measurement,
@@ -102,6 +103,7 @@ impl<'a> ControlLoop<'a> {
         ring: rtrb::Producer<Row>,
         stop: Option<&'a AtomicBool>,
         alloc_probe: Option<fn() -> u64>,
+        spin_ns: u64,
     ) -> Self {
         let steps = (plan.total_ticks / plan.ticks_per_control.max(1)) as usize + 64;
         let wants_truth = controller.wants_truth();
@@ -114,6 +116,7 @@ impl<'a> ControlLoop<'a> {
             ring,
             stop,
             alloc_probe,
+            spin_ns,
             measured: Measured {
                 jitter_ns: Vec::with_capacity(steps),
                 raw_latency_ns: Vec::with_capacity(steps),
@@ -514,7 +517,7 @@ impl<'a> ControlLoop<'a> {
         loop {
             let deadline = deadline_of(n);
             if n > 0 {
-                clock.sleep_until_ns(deadline);
+                clock.wait_until_ns(deadline, self.spin_ns);
             }
             let wake = clock.now_ns();
             let jitter = wake.saturating_sub(deadline);

@@ -47,6 +47,10 @@ use crate::shared::{Shared, reading};
 /// Period of the movements thread, s (a design choice: twice per control period).
 pub const MOVEMENT_PERIOD_S: f64 = 5e-3;
 
+/// Default of [`RigOptions::spin_us`] (a design choice: above this machine's typical timer
+/// wake-up latency, 3 % of a core at a 10-ms period).
+pub const DEFAULT_SPIN_US: u32 = 300;
+
 /// Rows the acquisition ring holds: 16 s of frames at 1 kHz, so that a slow disk never stalls the
 /// control thread.
 pub const RING_ROWS: usize = 16_384;
@@ -72,6 +76,9 @@ pub struct RigOptions {
     pub realtime_priority: bool,
     /// Try to lock the process's memory.
     pub lock_memory: bool,
+    /// The control thread sleeps until this long before each deadline and spins on the clock
+    /// for the rest, µs (default 300: 3 % of a core at 10 ms; 0 = sleep only).
+    pub spin_us: u32,
     /// The operator's stop (SIGINT, SIGTERM): checked at every control step.
     pub stop: Option<&'static AtomicBool>,
     /// Called on the control thread at the start and the end of the test: the difference is
@@ -87,6 +94,7 @@ impl Default for RigOptions {
             max_overruns: 3,
             realtime_priority: true,
             lock_memory: true,
+            spin_us: DEFAULT_SPIN_US,
             stop: None,
             alloc_probe: None,
         }
@@ -279,6 +287,7 @@ impl Rig {
                     producer,
                     options.stop,
                     options.alloc_probe,
+                    u64::from(options.spin_us) * 1000,
                 );
                 let end = if realtime {
                     c.run_realtime()

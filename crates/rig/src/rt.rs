@@ -57,6 +57,16 @@ impl Clock {
             }
         }
     }
+
+    /// Sleeps until `deadline_ns − spin_ns` ([`Clock::sleep_until_ns`]), then spins on the clock
+    /// until `deadline_ns`: the last stretch does not depend on the timer's wake-up latency
+    /// (which on a virtual machine is tens of µs to ms). Costs `spin_ns` of CPU per wait.
+    pub fn wait_until_ns(&self, deadline_ns: u64, spin_ns: u64) {
+        self.sleep_until_ns(deadline_ns.saturating_sub(spin_ns));
+        while self.now_ns() < deadline_ns {
+            std::hint::spin_loop();
+        }
+    }
 }
 
 /// Priority of the control thread under SCHED_FIFO (1–99; below the kernel's own threads at 99
