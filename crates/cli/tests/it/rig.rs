@@ -357,12 +357,24 @@ fn a_second_rig_on_a_busy_bench_is_refused_with_exit_2() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(400));
+    // The first rig holds the bench once its summary says `running` (at most 5 s).
+    for _ in 0..500 {
+        let summary = std::fs::read_to_string(tmp.path().join("a/summary.json"));
+        if summary.is_ok_and(|t| t.contains("running")) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
     let (o, _, err) = run(&mut rig(&s, &bench.addr, &tmp.path().join("b"), &[]));
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("busy"), "{err}");
+    // The first test is not the point here: on a shared machine it may end fail-safe (a stall).
     let first = first.wait_with_output().unwrap();
-    assert_eq!(first.status.code(), Some(0));
+    assert!(
+        matches!(first.status.code(), Some(0 | 3)),
+        "{:?}",
+        first.status
+    );
 }
 
 #[test]
