@@ -4,7 +4,7 @@
 //! ```text
 //!            movements (5 ms) ──SeqCell: setpoints──┐
 //!                  ▲ SeqCell: t, distance           ▼
-//! BenchLink ◄──► control (10 ms, absolute deadlines, SCHED_FIFO where allowed)
+//! BenchLink ◄──► control (10 ms, absolute deadlines + a 300-µs spin, SCHED_FIFO where allowed)
 //!                  │ rtrb ring: one row per sensor frame (1 kHz)      │ SeqCell: readings,
 //!                  ▼                                                  ▼ flags, overruns
 //!            acquisition (non-RT: Trace in memory + sinks)      supervisor (2 ms) ──FaultCell──► control

@@ -446,3 +446,56 @@ fn sigint_releases_the_valve_and_exits_130_with_the_data_written() {
         "{log}"
     );
 }
+
+#[test]
+fn sigterm_exits_143_and_a_lockstep_rig_on_a_real_time_bench_is_bad_setup() {
+    let _g = serial();
+    let tmp = tempfile::tempdir().unwrap();
+    let s = paper("fig14-dry-wet.toml");
+    let out = tmp.path().join("term");
+    let child = rig(&s, "sim", &out, &[])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    for _ in 0..500 {
+        if std::fs::read_to_string(out.join("summary.json")).is_ok_and(|t| t.contains("running")) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    let k = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(143),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(summary(&out)["status"], "interrupted");
+
+    // A bench of the other pace refuses the start: a failed test, exit 2, nothing moved.
+    let bench = Bench::spawn(&s, &["--once"]);
+    let out = tmp.path().join("pace");
+    let (o, _, err) = run(&mut rig(&s, &bench.addr, &out, &["--lockstep"]));
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("refused"), "{err}");
+    let j = summary(&out);
+    assert_eq!(j["status"], "failed");
+    assert_eq!(j["timing"]["commands_sent"], 0);
+
+    // A bench address of another scheme is bad input.
+    let (o, _, err) = run(&mut rig(
+        &s,
+        "tcp://127.0.0.1:1",
+        &tmp.path().join("x"),
+        &[],
+    ));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(err.contains("expected `sim` or `udp://HOST:PORT`"), "{err}");
+}
