@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use absbench_link::{
     BenchDescription, BenchEngine, BenchLink, CommandFrame, LinkError, LinkStats, Pace,
-    SensorFrame, SimLink,
+    SensorFrame, ServerOptions, SimLink, UdpLink, VirtualBench,
 };
 use absbench_rig::{End, FaultKind, Mode, Rig, RigError, RigOptions};
 use absbench_sim::metrics;
@@ -489,4 +489,98 @@ fn a_full_disk_goes_fail_safe_and_keeps_the_rows_in_memory() {
     );
     // Every acquired row is still in memory, up to standstill under the driver's demand.
     assert!(o.trace.len() > 3000, "{}", o.trace.len());
+}
+
+/// Set in the environment of this test binary when it is started again as a virtual bench.
+const BENCH_CHILD: &str = "ABSBENCH_RIG_TEST_BENCH";
+
+/// Not a test of its own: the body of the bench process that the UDP tests start (this binary
+/// again, with [`BENCH_CHILD`] naming the scenario). Without it, it returns at once.
+#[test]
+fn virtual_bench_child() {
+    let Ok(name) = std::env::var(BENCH_CHILD) else {
+        return;
+    };
+    // A virtual bench is a real-time process too (where the system allows it).
+    let _ = absbench_rig::rt::set_fifo(40);
+    let plan = RunPlan::new(&scenario(&name)).unwrap();
+    let socket = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let options = ServerOptions {
+        once: true,
+        ..ServerOptions::default()
+    };
+    let mut bench = VirtualBench::new(socket, plan.bench, options).unwrap();
+    println!("PORT {}", bench.local_addr().unwrap().port());
+    let _ = std::io::Write::flush(&mut std::io::stdout());
+    let _ = bench.serve(&AtomicBool::new(false), &mut |_| {});
+}
+
+/// Starts this binary as a virtual bench of `name` in another process; its address.
+fn spawn_bench(name: &str) -> (std::process::Child, String) {
+    use std::io::BufRead;
+    let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+        .args([
+            "virtual_bench_child",
+            "--exact",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env(BENCH_CHILD, name)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let stdout = child.stdout.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    // The harness prints `test virtual_bench_child ... ` before the test's own output; at most
+    // 20 lines, at most 10 s.
+    std::thread::spawn(move || {
+        for line in std::io::BufReader::new(stdout).lines().take(20) {
+            let Ok(line) = line else { break };
+            if let Some((_, port)) = line.split_once("PORT ") {
+                let _ = tx.send(port.trim().to_owned());
+                break;
+            }
+        }
+    });
+    match rx.recv_timeout(Duration::from_secs(10)) {
+        Ok(port) => (child, format!("udp://127.0.0.1:{port}")),
+        Err(_) => {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("the bench process gave no port within 10 s");
+        }
+    }
+}
+
+/// The test over UDP against a bench in another process, within the tolerances: stopping distance
+/// 2 %, adhesion utilisation 0.02, slip median 0.01 per segment, no lock.
+#[test]
+fn real_time_over_udp_to_another_process_is_faithful() {
+    let _g = serial();
+    for name in ["fig14-dry-wet.toml", "fig15-wet-snow.toml"] {
+        let s = scenario(name);
+        let plan = RunPlan::new(&s).unwrap();
+        // Real-time noise (a run parts from the offline trajectory within a few control periods)
+        // and a shared 2-core machine that stalls processes now and then: one more try is given
+        // (and up to 10 overruns in a row let pass; the default is 3).
+        let mut misses = Vec::new();
+        for _ in 0..2 {
+            let (mut child, addr) = spawn_bench(name);
+            let link = UdpLink::connect(&addr, Duration::from_secs(2)).unwrap();
+            let options = RigOptions {
+                max_overruns: 10,
+                ..realtime()
+            };
+            let o = run(Rig::new(plan.clone(), Box::new(link), options).unwrap());
+            let _ = child.wait();
+            assert_eq!(o.control_thread_allocations, Some(0), "{name}");
+            assert!(o.timing.frames_received > 3000, "{:?}", o.timing);
+            match tolerances(name, &o, &s, 0.01) {
+                Ok(()) => break,
+                Err(e) => misses.push(e),
+            }
+        }
+        assert!(misses.len() < 2, "{misses:?}");
+    }
 }
