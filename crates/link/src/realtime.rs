@@ -105,18 +105,25 @@ impl RealTimeStepper {
         self.engine.release(false);
     }
 
-    /// Runs the watchdog, then steps the plant up to the tick of wall-clock time `now_ns` (at most
-    /// [`MAX_BATCH_TICKS`] ticks), handing `emit` the frame of every frame tick reached, stamped
-    /// `now_ns`. A bench whose state went non-finite steps no more but still emits a frame per
-    /// sensor period (its status says why). Returns the wall-clock time of the next frame, ns:
-    /// when to call again at the latest.
-    pub fn advance(&mut self, now_ns: u64, mut emit: impl FnMut(&SensorFrame)) -> u64 {
+    /// The watchdog: releases the valve and holds the actuators when no command came for
+    /// [`WATCHDOG_PERIODS`] control periods up to `now_ns`. Call it after the commands that
+    /// queued have been handed over ([`RealTimeStepper::command`]), so that a bench that was
+    /// itself late (a stall of its process) does not mistake its own lateness for a silent rig.
+    pub fn watchdog(&mut self, now_ns: u64) {
         if !self.watchdog_tripped && now_ns.saturating_sub(self.last_command_ns) > self.watchdog_ns
         {
             self.engine.release(true);
             self.watchdog_tripped = true;
             self.watchdog_trips += 1;
         }
+    }
+
+    /// Steps the plant up to the tick of wall-clock time `now_ns` (at most
+    /// [`MAX_BATCH_TICKS`] ticks), handing `emit` the frame of every frame tick reached, stamped
+    /// `now_ns`. A bench whose state went non-finite steps no more but still emits a frame per
+    /// sensor period (its status says why). Returns the wall-clock time of the next frame, ns:
+    /// when to call again at the latest.
+    pub fn advance(&mut self, now_ns: u64, mut emit: impl FnMut(&SensorFrame)) -> u64 {
         let target_tick = (now_ns as f64 / self.dt_ns) as u64;
         let mut tick = self.engine.tick();
         let mut stepped = 0;
@@ -188,12 +195,26 @@ mod tests {
         let mut status = 0;
         s.command(&CommandFrame::default(), 0);
         s.advance(30_000_000, |f| status = f.status);
+        s.watchdog(30_000_000);
         assert_eq!(status & crate::status::WATCHDOG, 0);
         s.advance(31_000_000, |f| status = f.status);
+        s.watchdog(31_000_000);
+        s.advance(32_000_000, |f| status = f.status);
         assert_ne!(status & crate::status::WATCHDOG, 0);
         assert_eq!(s.watchdog_trips(), 1);
-        s.command(&CommandFrame::default(), 31_500_000);
-        s.advance(32_000_000, |f| status = f.status);
+        s.command(&CommandFrame::default(), 32_500_000);
+        s.advance(33_000_000, |f| status = f.status);
         assert_eq!(status & crate::status::WATCHDOG, 0);
+    }
+
+    #[test]
+    fn a_stalled_bench_applies_the_queued_command_before_its_watchdog_looks() {
+        let mut s = stepper();
+        s.command(&CommandFrame::default(), 0);
+        // The bench's own process stalls for 50 ms; the rig's command waited in the queue.
+        s.advance(50_000_000, |_| {});
+        s.command(&CommandFrame::default(), 50_000_000);
+        s.watchdog(50_000_000);
+        assert_eq!(s.watchdog_trips(), 0);
     }
 }

@@ -635,6 +635,7 @@ impl VirtualBench {
             if let Some(c) = newest {
                 rt.command(&c, now_ns);
             }
+            rt.watchdog(now_ns);
             if stopped {
                 break EndReason::Stopped;
             }

@@ -138,6 +138,7 @@ fn bench_thread(
         if let Some(c) = newest {
             rt.command(&c, now);
         }
+        rt.watchdog(now);
         let wait_ns = next_frame_ns.saturating_sub(ns(Instant::now()));
         let wait = Duration::from_nanos(wait_ns).min(BENCH_WAKE_MAX);
         if !wait.is_zero() {

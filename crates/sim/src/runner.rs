@@ -159,10 +159,15 @@ impl std::fmt::Debug for Runner {
     }
 }
 
-/// One trace row of the bench's true state; the free-rolling reference Fy0 is evaluated here,
-/// once per recorded row (not per plant step).
-fn row(bench: &Bench, rolling_radius_m: f64) -> TrueRow {
-    let s: &BenchState = bench.state();
+/// The trace's row of true bench state `s`, with the free-rolling reference Fy0 (evaluated once per
+/// recorded row, not per plant step): as the runner records it; the real-time rig builds the same
+/// row from a simulated bench's truth block.
+#[must_use]
+pub fn true_row(
+    s: &BenchState,
+    free_rolling_lateral_force_n: f64,
+    rolling_radius_m: f64,
+) -> TrueRow {
     TrueRow {
         t_s: s.t_s,
         belt_speed_mps: s.belt_speed_mps,
@@ -182,7 +187,7 @@ fn row(bench: &Bench, rolling_radius_m: f64) -> TrueRow {
         lateral_force_n: s.lateral_force_n,
         aligning_moment_nm: s.aligning_moment_nm,
         mu_y: s.mu_y,
-        free_rolling_lateral_force_n: bench.free_rolling_lateral_force_n(),
+        free_rolling_lateral_force_n,
         camber_cmd_rad: s.movement_setpoints.camber_rad,
         camber_rad: s.movement.camber_rad,
         slip_angle_cmd_rad: s.movement_setpoints.slip_angle_rad,
@@ -395,7 +400,11 @@ impl Runner {
                 .map_err(|source| SimError::Sink { t_s, source })?;
         }
         trace.push(
-            &row(&self.bench, self.rolling_radius_m),
+            &true_row(
+                self.bench.state(),
+                self.bench.free_rolling_lateral_force_n(),
+                self.rolling_radius_m,
+            ),
             meas,
             demand_pa,
             cmd,
