@@ -13,6 +13,7 @@ mod fonts;
 // Used by the streaming `run`/`compare`/`paper` (sim_cmd), being rewritten beside these.
 #[allow(dead_code)]
 mod output;
+mod r13h_cmd;
 #[allow(dead_code)]
 mod signals;
 mod sim_cmd;
@@ -34,6 +35,8 @@ enum Command {
     /// Closed-loop runs, comparisons and the paper's tests.
     #[command(flatten)]
     Sim(sim_cmd::SimCommand),
+    /// Runs the UN ECE R13-H Annex 6 ABS tests per controller: verdicts, r13h.json, report.
+    R13h(r13h_cmd::R13hArgs),
     /// Serves a scenario's bench (surfaces, bench parameters, sensors) over UDP for `rig`.
     VirtualBench(virtual_bench_cmd::VirtualBenchArgs),
 }
@@ -69,6 +72,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Fis(cmd) => fis_cmd::run(cmd),
         Command::Sim(cmd) => sim_cmd::run(cmd),
+        Command::R13h(a) => r13h_cmd::run(&a),
         Command::VirtualBench(a) => virtual_bench_cmd::run(&a),
     }
 }

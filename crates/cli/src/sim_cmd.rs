@@ -9,8 +9,8 @@
 mod curve;
 mod exec;
 mod figures;
-mod plot;
-mod report;
+pub(crate) mod plot;
+pub(crate) mod report;
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -138,7 +138,7 @@ pub fn run(cmd: SimCommand) -> anyhow::Result<ExitCode> {
 }
 
 /// Writes to stdout, ignoring a closed pipe (`absbench paper | head` must not panic).
-fn say(text: &str) {
+pub(crate) fn say(text: &str) {
     use std::io::Write as _;
     let mut out = std::io::stdout().lock();
     let _ = out.write_all(text.as_bytes());
@@ -146,12 +146,12 @@ fn say(text: &str) {
 }
 
 /// Writes a warning line to stderr, ignoring write errors.
-fn warn(text: &str) {
+pub(crate) fn warn(text: &str) {
     use std::io::Write as _;
     let _ = writeln!(std::io::stderr().lock(), "warning: {text}");
 }
 
-fn parse_kind(name: &str) -> anyhow::Result<ControllerKind> {
+pub(crate) fn parse_kind(name: &str) -> anyhow::Result<ControllerKind> {
     ControllerKind::from_name(name.trim()).ok_or_else(|| {
         let names: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
         anyhow::anyhow!(
@@ -182,7 +182,7 @@ fn folder_name(name: &str) -> String {
 
 /// Prepares an output folder for `command`, clearing what absbench wrote there before, so that
 /// two runs never mix; from here on SIGINT and SIGTERM stop the runs cooperatively.
-fn prepare_out(path: &Path, command: &str, force: bool) -> anyhow::Result<OutputDir> {
+pub(crate) fn prepare_out(path: &Path, command: &str, force: bool) -> anyhow::Result<OutputDir> {
     signals::install()?;
     let dir = OutputDir::prepare(path, command, force)?;
     dir.clear_owned()?;
@@ -191,7 +191,7 @@ fn prepare_out(path: &Path, command: &str, force: bool) -> anyhow::Result<Output
 
 /// Renders a figure with `f` (which writes `STEM.png` and `STEM.svg`) and moves both into place
 /// as `NAME.png` and `NAME.svg`.
-fn figure(
+pub(crate) fn figure(
     dir: &OutputDir,
     name: &str,
     f: impl FnOnce(&Path) -> anyhow::Result<[PathBuf; 2]>,

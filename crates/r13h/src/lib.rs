@@ -44,8 +44,8 @@ use absbench_sim::{Channel, Trace, fmt_num};
 use rayon::prelude::*;
 
 use procedures::{
-    constant_surface, cycling_before, find_lock, jump_distance, jump_surfaces,
-    rise_time_s, run, scenario, time_between_s, valve_rise_time_s,
+    constant_surface, cycling_before, find_lock, jump_distance, jump_surfaces, rise_time_s, run,
+    scenario, time_between_s, valve_rise_time_s,
 };
 pub use results::*;
 pub use suite::{Suite, SuiteError, SuiteProblem};
@@ -102,8 +102,14 @@ fn curve(label: String, trace: &Trace, rolling_radius_m: f64) -> RunCurve {
     RunCurve {
         label,
         t_s: pick(Channel::Time),
-        belt_kph: pick(Channel::BeltSpeed).into_iter().map(mps_to_kph).collect(),
-        wheel_kph: pick(Channel::WheelSpeed).into_iter().map(mps_to_kph).collect(),
+        belt_kph: pick(Channel::BeltSpeed)
+            .into_iter()
+            .map(mps_to_kph)
+            .collect(),
+        wheel_kph: pick(Channel::WheelSpeed)
+            .into_iter()
+            .map(mps_to_kph)
+            .collect(),
         slip: pick(Channel::Slip),
         pressure_bar: pick(Channel::PressureCaliper)
             .into_iter()
@@ -562,8 +568,8 @@ impl Ctx<'_> {
     fn reasonable_time_s(&self) -> f64 {
         let s = self.suite;
         let b = &s.base.bench;
-        let delta_pa =
-            (self.k_high - self.k_low) * b.normal_load_n * b.rolling_radius_m / b.brake_gain_nm_per_pa;
+        let delta_pa = (self.k_high - self.k_low) * b.normal_load_n * b.rolling_radius_m
+            / b.brake_gain_nm_per_pa;
         let valve = valve_rise_time_s(&s.base.brake, delta_pa).max(s.base.control_period_s);
         s.mu_jump.valve_time_factor * valve
     }

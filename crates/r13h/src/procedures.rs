@@ -52,7 +52,11 @@ pub(crate) fn constant_surface(road: Road) -> Vec<SurfaceSegment> {
 /// `first` up to the belt distance `at_m`, then `second` (a jump at a place, as on the road).
 pub(crate) fn jump_surfaces(first: Road, second: Road, at_m: f64) -> Vec<SurfaceSegment> {
     vec![
-        SurfaceSegment::new(SegmentStart::Distance(0.0), first.burckhardt(), first.name()),
+        SurfaceSegment::new(
+            SegmentStart::Distance(0.0),
+            first.burckhardt(),
+            first.name(),
+        ),
         SurfaceSegment::new(
             SegmentStart::Distance(at_m),
             second.burckhardt(),
@@ -248,9 +252,18 @@ mod tests {
         let n = absbench_sim::trace::CHANNEL_COUNT;
         for &(t, v, s) in rows {
             let mut row = vec![0.0; n];
-            row[Channel::ALL.iter().position(|&c| c == Channel::Time).unwrap()] = t;
-            row[Channel::ALL.iter().position(|&c| c == Channel::BeltSpeed).unwrap()] = v;
-            row[Channel::ALL.iter().position(|&c| c == Channel::Slip).unwrap()] = s;
+            row[Channel::ALL
+                .iter()
+                .position(|&c| c == Channel::Time)
+                .unwrap()] = t;
+            row[Channel::ALL
+                .iter()
+                .position(|&c| c == Channel::BeltSpeed)
+                .unwrap()] = v;
+            row[Channel::ALL
+                .iter()
+                .position(|&c| c == Channel::Slip)
+                .unwrap()] = s;
             tr.push_values(&row);
         }
         tr
@@ -270,7 +283,11 @@ mod tests {
             .map(|k| {
                 let t = k as f64 * 0.01;
                 let v = 10.0 - 8.0 * t;
-                let s = if (20..50).contains(&k) || k >= 90 { 1.0 } else { 0.1 };
+                let s = if (20..50).contains(&k) || k >= 90 {
+                    1.0
+                } else {
+                    0.1
+                };
                 (t, v, s)
             })
             .collect();

@@ -351,8 +351,22 @@ fn window(c: &mut Checker<'_>, from: &Num, to: &Num, key: &str, d: (f64, f64)) -
 
 /// One jump's speeds: the jump below the start.
 fn jump(c: &mut Checker<'_>, r: &RawJump, key: &str) -> JumpSpec {
-    let s = c.num(&Some(r.start_kph.clone()), &format!("{key}.start_kph"), 0.0, 1.0, 400.0, " km/h");
-    let j = c.num(&Some(r.jump_kph.clone()), &format!("{key}.jump_kph"), 0.0, 1.0, 400.0, " km/h");
+    let s = c.num(
+        &Some(r.start_kph.clone()),
+        &format!("{key}.start_kph"),
+        0.0,
+        1.0,
+        400.0,
+        " km/h",
+    );
+    let j = c.num(
+        &Some(r.jump_kph.clone()),
+        &format!("{key}.jump_kph"),
+        0.0,
+        1.0,
+        400.0,
+        " km/h",
+    );
     if s <= j {
         c.at(
             Some(r.jump_kph.span()),
@@ -480,12 +494,7 @@ impl Suite {
             }
         };
         let surfaces = match &raw.surfaces {
-            None => vec![
-                Road::DryAsphalt,
-                Road::WetAsphalt,
-                Road::Snow,
-                Road::Ice,
-            ],
+            None => vec![Road::DryAsphalt, Road::WetAsphalt, Road::Snow, Road::Ice],
             Some(list) => {
                 let mut out = Vec::new();
                 for n in list.get_ref() {
@@ -549,7 +558,14 @@ impl Suite {
             zal_constant: (zal_window.0 - zal_window.1) / g,
             zal_runs: c.int(&a.zal_runs, "zal_runs", 3, 1, 20),
             min_epsilon: c.num(&a.min_epsilon, "min_epsilon", 0.75, 0.0, 1.0, ""),
-            k_check_tolerance: c.num(&a.k_check_tolerance, "k_check_tolerance", 0.03, 0.0, 1.0, ""),
+            k_check_tolerance: c.num(
+                &a.k_check_tolerance,
+                "k_check_tolerance",
+                0.03,
+                0.0,
+                1.0,
+                "",
+            ),
             high_min_k: c.num(&a.high_min_k, "high_min_k", 0.8, 0.0, 2.0, ""),
             low_max_k: c.num(&a.low_max_k, "low_max_k", 0.3, 0.0, 2.0, ""),
         };
@@ -567,8 +583,22 @@ impl Suite {
         }
         let l = &raw.lock;
         let lock = LockSpec {
-            low_speed_mps: kph_to_mps(c.num(&l.low_speed_kph, "low_speed_kph", 40.0, 1.0, 400.0, " km/h")),
-            high_speed_fraction: c.num(&l.high_speed_fraction, "high_speed_fraction", 0.8, 0.0, 1.0, ""),
+            low_speed_mps: kph_to_mps(c.num(
+                &l.low_speed_kph,
+                "low_speed_kph",
+                40.0,
+                1.0,
+                400.0,
+                " km/h",
+            )),
+            high_speed_fraction: c.num(
+                &l.high_speed_fraction,
+                "high_speed_fraction",
+                0.8,
+                0.0,
+                1.0,
+                "",
+            ),
             high_speed_cap_mps: kph_to_mps(c.num(
                 &l.high_speed_cap_kph,
                 "high_speed_cap_kph",
@@ -617,7 +647,10 @@ impl Suite {
                     .map(|r| jump(&mut c, r, "mu_jump.high_to_low"))
                     .collect();
                 if out.is_empty() {
-                    c.at(Some(v.span()), "`mu_jump.high_to_low`: give at least one jump");
+                    c.at(
+                        Some(v.span()),
+                        "`mu_jump.high_to_low`: give at least one jump",
+                    );
                 }
                 out
             }
@@ -637,7 +670,14 @@ impl Suite {
             high_to_low,
             low_to_high,
             rise_fraction: c.num(&m.rise_fraction, "rise_fraction", 0.75, 0.0, 1.0, ""),
-            valve_time_factor: c.num(&m.valve_time_factor, "valve_time_factor", 10.0, 1.0, 1000.0, ""),
+            valve_time_factor: c.num(
+                &m.valve_time_factor,
+                "valve_time_factor",
+                10.0,
+                1.0,
+                1000.0,
+                "",
+            ),
             decel_window_s: c.num(&m.decel_window_s, "decel_window_s", 0.05, 0.001, 1.0, " s"),
         };
         if high == low {
@@ -682,10 +722,19 @@ impl Suite {
         };
         let vmax = suite.base.bench.limits.max_belt_speed_mps;
         let mut speeds = vec![
-            ("adhesion.k_initial_speed_kph", suite.adhesion.k_initial_speed_mps),
-            ("adhesion.zal_initial_speed_kph", suite.adhesion.zal_initial_speed_mps),
+            (
+                "adhesion.k_initial_speed_kph",
+                suite.adhesion.k_initial_speed_mps,
+            ),
+            (
+                "adhesion.zal_initial_speed_kph",
+                suite.adhesion.zal_initial_speed_mps,
+            ),
             ("lock.low_speed_kph", suite.lock.low_speed_mps),
-            ("mu_jump.low_to_high.start_kph", suite.mu_jump.low_to_high.start_speed_mps),
+            (
+                "mu_jump.low_to_high.start_kph",
+                suite.mu_jump.low_to_high.start_speed_mps,
+            ),
         ];
         for j in &suite.mu_jump.high_to_low {
             speeds.push(("mu_jump.high_to_low.start_kph", j.start_speed_mps));
@@ -724,8 +773,16 @@ mod tests {
     #[test]
     fn the_shipped_suite_reads_and_has_the_regulations_figures() {
         let s = Suite::defaults().unwrap();
-        assert!((s.adhesion.k_constant - 0.566).abs() < 1e-3, "{}", s.adhesion.k_constant);
-        assert!((s.adhesion.zal_constant - 0.849).abs() < 1e-3, "{}", s.adhesion.zal_constant);
+        assert!(
+            (s.adhesion.k_constant - 0.566).abs() < 1e-3,
+            "{}",
+            s.adhesion.k_constant
+        );
+        assert!(
+            (s.adhesion.zal_constant - 0.849).abs() < 1e-3,
+            "{}",
+            s.adhesion.zal_constant
+        );
         assert_eq!(s.adhesion.zal_runs, 3);
         assert!((absbench_core::units::mps_to_kph(s.lock_high_speed_mps()) - 120.0).abs() < 1e-9);
         assert_eq!(s.controllers.len(), 5);
@@ -735,8 +792,13 @@ mod tests {
     #[test]
     fn bad_values_name_their_lines() {
         let text = "surfaces = [\"dry-asphalt\", \"mud\"]\n[adhesion]\nmin_epsilon = 1.5\n[lock]\nlock_slip = 0.0\n";
-        let e = Suite::parse(text, Path::new("s.toml")).unwrap_err().to_string();
-        assert!(e.contains("s.toml:1: `surfaces`: unknown surface `mud`"), "{e}");
+        let e = Suite::parse(text, Path::new("s.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("s.toml:1: `surfaces`: unknown surface `mud`"),
+            "{e}"
+        );
         assert!(e.contains("s.toml:3: `min_epsilon` = 1.5"), "{e}");
         assert!(e.contains("s.toml:5: `lock_slip` = 0"), "{e}");
     }
@@ -746,16 +808,24 @@ mod tests {
         let e = Suite::parse("\n[lock]\nlock_sleep = 0.9\n", Path::new("s.toml"))
             .unwrap_err()
             .to_string();
-        assert!(e.starts_with("s.toml:3:") && e.contains("lock_sleep"), "{e}");
-        let e = Suite::parse("seed = \n", Path::new("s.toml")).unwrap_err().to_string();
+        assert!(
+            e.starts_with("s.toml:3:") && e.contains("lock_sleep"),
+            "{e}"
+        );
+        let e = Suite::parse("seed = \n", Path::new("s.toml"))
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("s.toml:1:"), "{e}");
     }
 
     #[test]
     fn a_missing_base_scenario_is_named() {
-        let e = Suite::parse("\n\nbase_scenario = \"nope.toml\"\n", Path::new("/tmp/x/s.toml"))
-            .unwrap_err()
-            .to_string();
+        let e = Suite::parse(
+            "\n\nbase_scenario = \"nope.toml\"\n",
+            Path::new("/tmp/x/s.toml"),
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("s.toml:3: `base_scenario`: no file"), "{e}");
     }
 

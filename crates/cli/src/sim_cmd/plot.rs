@@ -282,6 +282,7 @@ fn draw<DB: DrawingBackend>(
     cols: usize,
     x_range: Option<(f64, f64)>,
     markers: &[Marker],
+    x_desc: &str,
 ) -> anyhow::Result<()>
 where
     DB::ErrorType: 'static,
@@ -332,7 +333,7 @@ where
             .map_err(e)?;
         chart
             .configure_mesh()
-            .x_desc("time (s)")
+            .x_desc(x_desc)
             .y_desc(&panel.y_label)
             .x_label_formatter(&|v| tick(*v))
             .y_label_formatter(&|v| tick(*v))
@@ -425,6 +426,22 @@ pub fn figure(
     x_range: Option<(f64, f64)>,
     markers: &[Marker],
 ) -> anyhow::Result<[PathBuf; 2]> {
+    figure_x(stem, title, panels, cols, x_range, markers, "time (s)")
+}
+
+/// [`figure`] with another quantity than time on the x axis, described by `x_desc` (with its unit).
+///
+/// # Errors
+/// If a file cannot be written or drawing fails.
+pub fn figure_x(
+    stem: &Path,
+    title: &str,
+    panels: &[Panel],
+    cols: usize,
+    x_range: Option<(f64, f64)>,
+    markers: &[Marker],
+    x_desc: &str,
+) -> anyhow::Result<[PathBuf; 2]> {
     crate::fonts::register();
     let rows = panels.len().div_ceil(cols).max(1) as u32;
     let size = (PANEL_W * cols as u32, 40 + PANEL_H * rows);
@@ -432,12 +449,12 @@ pub fn figure(
     let svg = stem.with_extension("svg");
     {
         let root = BitMapBackend::new(&png, size).into_drawing_area();
-        draw(&root, title, panels, cols, x_range, markers)
+        draw(&root, title, panels, cols, x_range, markers, x_desc)
             .with_context(|| format!("writing {}", png.display()))?;
     }
     {
         let root = SVGBackend::new(&svg, size).into_drawing_area();
-        draw(&root, title, panels, cols, x_range, markers)
+        draw(&root, title, panels, cols, x_range, markers, x_desc)
             .with_context(|| format!("writing {}", svg.display()))?;
     }
     for p in [&png, &svg] {

@@ -298,7 +298,7 @@ fn glossary() -> String {
 }
 
 /// The report's provenance line: version, commit (from the build) and date.
-fn provenance(date: &str) -> String {
+pub(crate) fn provenance(date: &str) -> String {
     format!(
         "absbench {} (commit {}), run on {date}.",
         env!("CARGO_PKG_VERSION"),
@@ -307,7 +307,7 @@ fn provenance(date: &str) -> String {
 }
 
 /// Today's date (UTC) as YYYY-MM-DD, from the system clock ("unknown date" if it is before 1970).
-fn today_utc() -> String {
+pub(crate) fn today_utc() -> String {
     match std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH) {
         Ok(d) => {
             let (y, m, day) = civil_from_days((d.as_secs() / 86_400) as i64);
@@ -659,22 +659,31 @@ pub(crate) fn paper_report(tests: &[PaperTest], curves: &CurveSection) -> Report
     }
 
     // HTML: the Markdown's content as HTML, with the figures inlined as SVG.
-    let _ = writeln!(
-        html,
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
-         <title>absbench: the paper's tests</title><style>\
-         body{{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}}\
-         table{{border-collapse:collapse;margin:0.5em 0 1em}}td,th{{border:1px solid #bbb;padding:3px 8px;text-align:left}}\
-         th{{background:#eee}}.pass{{color:#176117}}.fail{{color:#b00;font-weight:bold}}\
-         .fig svg{{max-width:100%;height:auto}}</style></head><body>"
-    );
-    html += &markdown_to_html(&md, &svgs);
-    html += "</body></html>\n";
+    html += &html_page("absbench: the paper's tests", &md, &svgs);
     Report {
         text,
         markdown: md,
         html,
     }
+}
+
+/// A self-contained HTML page titled `title`: the report's Markdown `md` as HTML, with the figures
+/// named in `svgs` (name, SVG file) inlined, and the reports' one style sheet.
+pub(crate) fn html_page(title: &str, md: &str, svgs: &[(String, PathBuf)]) -> String {
+    let mut html = String::new();
+    let _ = writeln!(
+        html,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+         <title>{}</title><style>\
+         body{{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}}\
+         table{{border-collapse:collapse;margin:0.5em 0 1em}}td,th{{border:1px solid #bbb;padding:3px 8px;text-align:left}}\
+         th{{background:#eee}}.pass{{color:#176117}}.fail{{color:#b00;font-weight:bold}}\
+         .fig svg{{max-width:100%;height:auto}}</style></head><body>",
+        escape(title)
+    );
+    html += &markdown_to_html(md, svgs);
+    html += "</body></html>\n";
+    html
 }
 
 /// A small Markdown → HTML conversion for the report's own Markdown (headings, paragraphs, tables,
