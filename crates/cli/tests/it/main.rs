@@ -2,6 +2,7 @@
 
 mod fis;
 mod output;
+mod r13h;
 mod robust;
 mod signals;
 mod sim;
