@@ -53,28 +53,14 @@ pub use suite::{Suite, SuiteError, SuiteProblem};
 /// Why a suite could not be run (a result that fails a limit is a verdict, not one of these).
 #[derive(Debug, thiserror::Error)]
 pub enum R13hError {
-    /// The µ-jump pair does not qualify (Annex 6 §5.2.2); the jumps are refused.
-    #[error(
-        "{suite}: mu_jump: the pair {high} / {low} does not qualify: k_H = {k_high}, k_L = {k_low}, \
-         k_H / k_L = {ratio} (the annex asks k_H >= {min_k_high} and k_H / k_L >= {min_ratio})"
-    )]
+    /// The µ-jump pair does not qualify (Annex 6 §5.2.2); the jumps are refused. The message names
+    /// the suite file, the pair, both k, the ratio and the limits.
+    #[error("{message}")]
     PairRefused {
-        /// The suite file.
-        suite: String,
-        /// High surface.
-        high: String,
-        /// Low surface.
-        low: String,
-        /// Its k, formatted.
-        k_high: String,
-        /// Its k, formatted.
-        k_low: String,
-        /// The ratio, formatted.
-        ratio: String,
-        /// The limit, formatted.
-        min_k_high: String,
-        /// The limit, formatted.
-        min_ratio: String,
+        /// The whole message.
+        message: String,
+        /// k_H / k_L.
+        ratio: f64,
     },
     /// The k series found no k on a surface.
     #[error("{suite}: k series on {surface}: {reason}")]
@@ -130,14 +116,16 @@ pub fn check_pair(suite: &Suite, k_high: f64, k_low: f64) -> Result<PairCheck, R
     let ok = k_high >= m.min_k_high && ratio.is_finite() && ratio >= m.min_ratio;
     if !ok {
         return Err(R13hError::PairRefused {
-            suite: suite.path.display().to_string(),
-            high: m.high.name().to_owned(),
-            low: m.low.name().to_owned(),
-            k_high: format!("{k_high:.3}"),
-            k_low: format!("{k_low:.3}"),
-            ratio: format!("{ratio:.2}"),
-            min_k_high: fmt_num(m.min_k_high).to_string(),
-            min_ratio: fmt_num(m.min_ratio).to_string(),
+            message: format!(
+                "{}: mu_jump: the pair {} / {} does not qualify: k_H = {k_high:.3}, k_L = {k_low:.3}, \
+                 k_H / k_L = {ratio:.2} (the annex asks k_H >= {} and k_H / k_L >= {})",
+                suite.path.display(),
+                m.high.name(),
+                m.low.name(),
+                fmt_num(m.min_k_high),
+                fmt_num(m.min_ratio)
+            ),
+            ratio,
         });
     }
     Ok(PairCheck {
@@ -163,7 +151,6 @@ fn k_point(suite: &Suite, road: Road, pressure_pa: f64) -> KPoint {
         pressure_pa,
         to - 0.5,
         suite.seed,
-        f64::INFINITY,
     );
     let (t_s, locked) = match run(&s) {
         Ok(tr) => {
@@ -367,7 +354,6 @@ impl Ctx<'_> {
                 s.base.bench.max_pressure_pa,
                 a.zal_window_mps.1 - 0.5,
                 s.seed + run_i as u64,
-                f64::INFINITY,
             );
             match run(&sc) {
                 Ok(tr) => {
@@ -469,7 +455,6 @@ impl Ctx<'_> {
             s.base.bench.max_pressure_pa,
             s.lock.lock_min_speed_mps * 0.95,
             s.seed,
-            f64::INFINITY,
         );
         match run(&sc) {
             Ok(tr) => {
@@ -503,7 +488,6 @@ impl Ctx<'_> {
             s.base.bench.max_pressure_pa,
             s.lock.lock_min_speed_mps * 0.95,
             s.seed,
-            f64::INFINITY,
         );
         let tr = run(&sc)?;
         let d = tr.get(Channel::BeltDistance);

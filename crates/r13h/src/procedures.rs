@@ -17,7 +17,8 @@ pub(crate) type RunResult = Result<Trace, String>;
 /// 120 km/h on ice.
 const MAX_RUN_S: f64 = 120.0;
 
-/// A scenario for one run: `kind` on `surfaces` from `v0`, with `demand`, stopping at `stop_mps`.
+/// A scenario for one run: `kind` on `surfaces` from `v0`, with `demand`, stopping at `stop_mps`
+/// (or after [`MAX_RUN_S`]).
 pub(crate) fn scenario(
     suite: &Suite,
     kind: ControllerKind,
@@ -26,7 +27,6 @@ pub(crate) fn scenario(
     demand_pa: f64,
     stop_mps: f64,
     seed: u64,
-    duration_s: f64,
 ) -> Scenario {
     let mut s = suite.base.with_controller(kind);
     s.name = format!("r13h-{}", kind.name());
@@ -35,7 +35,7 @@ pub(crate) fn scenario(
     s.demand = Schedule::constant(demand_pa);
     s.stop_speed_mps = stop_mps.clamp(0.05, 10.0);
     s.seed = seed;
-    s.duration_s = duration_s.min(MAX_RUN_S);
+    s.duration_s = MAX_RUN_S;
     s.warnings.clear();
     s
 }
@@ -231,7 +231,6 @@ pub(crate) fn jump_distance(
         suite.base.bench.max_pressure_pa,
         (j.jump_speed_mps * 0.9).min(10.0),
         seed,
-        MAX_RUN_S,
     );
     let trace = run(&s)?;
     crossing_distance_m(&trace, j.jump_speed_mps).ok_or_else(|| {
