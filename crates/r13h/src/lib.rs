@@ -80,11 +80,10 @@ pub enum R13hError {
 /// The rows kept per run for the figures (at most).
 const CURVE_POINTS: usize = 1500;
 
-fn curve(label: String, trace: &Trace, rolling_radius_m: f64) -> RunCurve {
+fn curve(label: String, trace: &Trace) -> RunCurve {
     let n = trace.len();
     let step = n.div_ceil(CURVE_POINTS).max(1);
     let pick = |c: Channel| -> Vec<f64> { trace.get(c).iter().step_by(step).copied().collect() };
-    let _ = rolling_radius_m;
     RunCurve {
         label,
         t_s: pick(Channel::Time),
@@ -358,11 +357,8 @@ impl Ctx<'_> {
             match run(&sc) {
                 Ok(tr) => {
                     if run_i == 0 {
-                        r.curves.push(curve(
-                            format!("{} z_AL run 1", kind.name()),
-                            &tr,
-                            s.base.bench.rolling_radius_m,
-                        ));
+                        r.curves
+                            .push(curve(format!("{} z_AL run 1", kind.name()), &tr));
                     }
                     match time_between_s(&tr, a.zal_window_mps.0, a.zal_window_mps.1) {
                         Some(t) => times.push(t),
@@ -459,11 +455,8 @@ impl Ctx<'_> {
         match run(&sc) {
             Ok(tr) => {
                 self.lock_verdict(&mut r, &tr);
-                r.curves.push(curve(
-                    format!("{} from {} km/h", kind.name(), kph(v0)),
-                    &tr,
-                    s.base.bench.rolling_radius_m,
-                ));
+                r.curves
+                    .push(curve(format!("{} from {} km/h", kind.name(), kph(v0)), &tr));
             }
             Err(e) => r.detail = e,
         }
@@ -537,7 +530,6 @@ impl Ctx<'_> {
                 r.curves.push(curve(
                     format!("{} jump at {} km/h", kind.name(), kph(j.jump_speed_mps)),
                     &tr,
-                    s.base.bench.rolling_radius_m,
                 ));
                 r.jump = Some(data);
             }
@@ -602,7 +594,6 @@ impl Ctx<'_> {
                 r.curves.push(curve(
                     format!("{} jump at {} km/h", kind.name(), kph(j.jump_speed_mps)),
                     &tr,
-                    s.base.bench.rolling_radius_m,
                 ));
                 r.jump = Some(data);
             }
