@@ -15,6 +15,9 @@ use absbench_sim::Scenario;
 use serde::Deserialize;
 use toml::Spanned;
 
+/// The g of the regulation's constants 0.566 and 0.849, m/s².
+pub const REGULATION_G_MPS2: f64 = 9.81;
+
 /// The largest suite file read, bytes.
 pub const MAX_SUITE_BYTES: u64 = 1 << 20;
 
@@ -529,7 +532,10 @@ impl Suite {
         let a = &raw.adhesion;
         let k_window = window(&mut c, &a.k_from_kph, &a.k_to_kph, "k", (40.0, 20.0));
         let zal_window = window(&mut c, &a.zal_from_kph, &a.zal_to_kph, "zal", (45.0, 15.0));
-        let g = absbench_core::units::G_MPS2;
+        // The regulation's 0.566 and 0.849 are Δv / g for its windows with g rounded to 9.81 m/s²
+        // (20 km/h / 9.81 = 0.566, 30 km/h / 9.81 = 0.849); any other window gets its own Δv / g,
+        // with the same g. Against the bench's 9.806 65 that puts z 0.04 % low.
+        let g = REGULATION_G_MPS2;
         let adhesion = AdhesionSpec {
             k_initial_speed_mps: kph_to_mps(c.num(
                 &a.k_initial_speed_kph,
@@ -540,8 +546,6 @@ impl Suite {
                 " km/h",
             )),
             k_window_mps: k_window,
-            // The regulation's 0.566 and 0.849 are Δv / g for its windows; any other window gets
-            // its own Δv / g.
             k_constant: (k_window.0 - k_window.1) / g,
             k_band: c.num(&a.k_band, "k_band", 0.05, 0.0, 0.5, ""),
             k_steps_per_level: c.int(&a.k_steps_per_level, "k_steps_per_level", 20, 4, 200),

@@ -94,8 +94,8 @@ pub fn report(suite: &Suite, r: &R13hReport, figs: &[Figure]) -> String {
     let _ = writeln!(
         md,
         "Suite: `{}`. The regulation's ABS tests, adapted to one wheel on a belt: the belt's speed is \
-         the vehicle's speed, and the belt decelerates at µ·g (a quarter car). {} The rolling-resistance \
-         term of k's formula is {} The bench's v_max (its largest belt speed) is {:.0} km/h, so the \
+         the vehicle's speed, and the belt decelerates at µ·g (a quarter car). {}. The rolling-resistance \
+         term of k's formula is {}. The bench's v_max (its largest belt speed) is {:.0} km/h, so the \
          lock test's high initial speed is {:.0} km/h.\n",
         r.suite,
         r.bench.k_m,
@@ -180,8 +180,8 @@ pub fn report(suite: &Suite, r: &R13hReport, figs: &[Figure]) -> String {
     let _ = writeln!(
         md,
         "**Lock**: slip ≥ {} for more than {} s while the belt is above {:.0} km/h (a design choice: \
-         ten control periods, longer than the deep-slip dip of one ABS cycle, shorter than any wheel \
-         that has stopped turning). **Reasonable time** (§5.2.3): {} valve rise times for the pressure \
+         ten control periods, ten chances for the controller to release the brake; the longest \
+         stretch is reported, so a stricter reading can be applied to it). **Reasonable time** (§5.2.3): {} valve rise times for the pressure \
          step from the low surface's peak to the high one's (dead time + the ramp at the rise rate + \
          3 τ), {:.3} s on this bench; the deceleration is the belt speed's slope over {} s and must \
          reach {} · k_H · g.\n",
