@@ -14,6 +14,7 @@ mod fonts;
 #[allow(dead_code)]
 mod output;
 mod rig_cmd;
+mod r13h_cmd;
 #[allow(dead_code)]
 mod signals;
 mod sim_cmd;
@@ -37,6 +38,8 @@ enum Command {
     Sim(sim_cmd::SimCommand),
     /// Runs a scenario's test program in real time against a bench (`sim` or `udp://HOST:PORT`).
     Rig(rig_cmd::RigArgs),
+    /// Runs the UN ECE R13-H Annex 6 ABS tests per controller: verdicts, r13h.json, report.
+    R13h(r13h_cmd::R13hArgs),
     /// Serves a scenario's bench (surfaces, bench parameters, sensors) over UDP for `rig`.
     VirtualBench(virtual_bench_cmd::VirtualBenchArgs),
 }
@@ -73,6 +76,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Fis(cmd) => fis_cmd::run(cmd),
         Command::Sim(cmd) => sim_cmd::run(cmd),
         Command::Rig(a) => rig_cmd::run(&a),
+        Command::R13h(a) => r13h_cmd::run(&a),
         Command::VirtualBench(a) => virtual_bench_cmd::run(&a),
     }
 }

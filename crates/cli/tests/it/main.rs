@@ -3,6 +3,7 @@
 mod fis;
 mod output;
 mod rig;
+mod r13h;
 mod robust;
 mod signals;
 mod sim;
