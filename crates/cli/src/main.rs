@@ -16,6 +16,7 @@ mod output;
 #[allow(dead_code)]
 mod signals;
 mod sim_cmd;
+mod sweep_cmd;
 mod virtual_bench_cmd;
 
 /// A virtual tire test bench for ABS control (Cabrera et al., IEEE TVT 2005).
@@ -36,6 +37,9 @@ enum Command {
     Sim(sim_cmd::SimCommand),
     /// Serves a scenario's bench (surfaces, bench parameters, sensors) over UDP for `rig`.
     VirtualBench(virtual_bench_cmd::VirtualBenchArgs),
+    /// Parameter sweeps: run a spec's runs on all cores, merge shards, plot robustness maps.
+    #[command(subcommand)]
+    Sweep(sweep_cmd::SweepCommand),
 }
 
 /// Exit code for bad input (and any other error).
@@ -70,5 +74,6 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Fis(cmd) => fis_cmd::run(cmd),
         Command::Sim(cmd) => sim_cmd::run(cmd),
         Command::VirtualBench(a) => virtual_bench_cmd::run(&a),
+        Command::Sweep(cmd) => sweep_cmd::run(cmd),
     }
 }

@@ -33,10 +33,14 @@ pub struct Manifest {
     pub fingerprint: String,
     /// Runs of the whole sweep.
     pub total_runs: u64,
-    /// The column names, in order.
-    pub columns: Vec<String>,
+    /// The columns, in order.
+    pub columns: Vec<Column>,
     /// The axis paths.
     pub axes: Vec<String>,
+    /// The spec file, as given.
+    pub spec: PathBuf,
+    /// The base scenario file.
+    pub scenario: PathBuf,
 }
 
 impl Manifest {
@@ -47,8 +51,10 @@ impl Manifest {
             name: spec.name.clone(),
             fingerprint: spec.fingerprint.clone(),
             total_runs: spec.runs(),
-            columns: crate::columns(spec).into_iter().map(|c| c.name).collect(),
+            columns: crate::columns(spec),
             axes: spec.axis_names(),
+            spec: spec.path.clone(),
+            scenario: spec.scenario_path.clone(),
         }
     }
 

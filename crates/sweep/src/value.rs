@@ -97,7 +97,8 @@ impl Value {
 }
 
 /// The type of a column.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum ColumnKind {
     /// Booleans.
     Bool,
@@ -154,7 +155,7 @@ impl ColumnKind {
 }
 
 /// A column of the runs table.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Column {
     /// Name (an axis path, `run_index`, `status`, `error`, or a `summary.json` key).
     pub name: String,
