@@ -315,8 +315,8 @@ impl Spec {
             lhs,
             fingerprint,
         };
-        spec.check_axes()?;
         spec.check_kind_tables(text, &raw)?;
+        spec.check_axes()?;
         Ok(spec)
     }
 

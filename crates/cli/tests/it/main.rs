@@ -5,5 +5,6 @@ mod output;
 mod robust;
 mod signals;
 mod sim;
+mod sweep;
 mod util;
 mod virtual_bench;
