@@ -419,12 +419,16 @@ impl Spec {
         toml::to_string(&doc).map_err(|e| e.to_string())
     }
 
-    /// Applies each value of each axis alone (the other axes at their first value; a kind axis
-    /// at its first kind) and validates the scenario: the errors of the spec's own values.
+    /// Applies each value of each axis alone to the base (a `controller.kind` axis at its first
+    /// kind, the other axes as in the base) and validates the scenario: the errors of the spec's
+    /// own values, each blamed on its axis.
     fn check_axes(&self) -> Result<(), SpecError> {
-        let first: Vec<Value> = self.axes.iter().map(|a| a.values[0].clone()).collect();
+        let mut alone: Vec<Value> = vec![Value::Null; self.axes.len()];
+        if let Some(k) = self.kind_axis {
+            alone[k] = self.axes[k].values[0].clone();
+        }
         for (i, a) in self.axes.iter().enumerate() {
-            let mut params: Vec<Value> = first.clone();
+            let mut params: Vec<Value> = alone.clone();
             // Distinct values only (a seed axis of 10⁴ seeds checks quickly enough: ~50 µs each).
             let checked: Vec<Value> = match &a.form {
                 AxisForm::Draws { low, high, .. } => {
@@ -454,13 +458,14 @@ impl Spec {
         Ok(())
     }
 
-    /// Each `[kind.K]` table applied with its kind (the other axes at their first value).
+    /// Each `[kind.K]` table applied with its kind to the base.
     fn check_kind_tables(&self, text: &str, raw: &RawSpec) -> Result<(), SpecError> {
         let Some(k) = self.kind_axis else {
             return Ok(());
         };
         for kind in self.per_kind.keys() {
-            let mut params: Vec<Value> = self.axes.iter().map(|a| a.values[0].clone()).collect();
+            // The kind's table alone on the base: other axes' errors are theirs.
+            let mut params: Vec<Value> = vec![Value::Null; self.axes.len()];
             params[k] = Value::Str(kind.clone());
             let line = raw
                 .kind

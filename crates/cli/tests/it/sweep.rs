@@ -216,7 +216,7 @@ fn resume_after_sigint_gives_the_rows_of_one_uninterrupted_run() {
                      [[axis]]\npath = \"initial_speed_mps\"\nvalues = [6.0, 8.0]\n";
     let (dir, spec) = setup(spec_text);
     let out = dir.path().join("out");
-    let mut child = absbench()
+    let child = absbench()
         .args(["sweep", "run", "--quiet", "--threads", "1", "--chunk", "4"])
         .arg(&spec)
         .arg("--out")
@@ -245,7 +245,7 @@ fn resume_after_sigint_gives_the_rows_of_one_uninterrupted_run() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["status"], "interrupted");
     let partial = rows(&out).len();
-    assert!(partial >= 8 && partial < 240, "{partial} rows");
+    assert!((8..240).contains(&partial), "{partial} rows");
     // Without --resume the folder is refused.
     let (o, _, err) = run(absbench()
         .args(["sweep", "run"])
