@@ -438,9 +438,11 @@ impl Spec {
             };
             for v in checked {
                 params[i] = v.clone();
-                let text = self
-                    .text_with(&params)
-                    .map_err(|m| SpecError::at(&self.path, a.line, format!("axis {i}: {m}")))?;
+                let text = self.text_with(&params).map_err(|m| {
+                    // `m` starts with "axis `path`: …" for the axis's own override.
+                    let m = m.strip_prefix("axis ").unwrap_or(&m);
+                    SpecError::at(&self.path, a.line, format!("axis {i} {m}"))
+                })?;
                 if let Err(e) = Scenario::parse(&text, &self.scenario_path) {
                     return Err(SpecError::at(
                         &self.path,
