@@ -275,10 +275,10 @@ fn resume_after_sigint_gives_the_rows_of_one_uninterrupted_run() {
 
 #[test]
 fn a_failed_run_is_a_row_with_its_error_and_csv_and_parquet_are_readable() {
-    // Each value is valid alone; (1.5, 1.2) puts the surfaces out of order.
+    // Each value is valid alone on the base; (0.9, 0.6) puts the surfaces out of order.
     let (dir, spec) = setup(
-        "scenario = \"base.toml\"\n[[axis]]\npath = \"surface[1].from_s\"\nvalues = [0.5, 1.5]\n\
-         [[axis]]\npath = \"surface[2].from_s\"\nvalues = [2.0, 1.2]\n",
+        "scenario = \"base.toml\"\n[[axis]]\npath = \"surface[1].from_s\"\nvalues = [0.3, 0.9]\n\
+         [[axis]]\npath = \"surface[2].from_s\"\nvalues = [1.2, 0.6]\n",
     );
     let out = dir.path().join("out");
     let (o, _, err) = run(absbench()
@@ -315,7 +315,7 @@ fn a_failed_run_is_a_row_with_its_error_and_csv_and_parquet_are_readable() {
     let lines: Vec<&str> = text.lines().collect();
     assert!(lines[0].starts_with("run_index,surface[1].from_s,surface[2].from_s,status,error,"));
     assert_eq!(lines.len(), 5);
-    assert!(lines[4].starts_with("3,1.5,1.2,failed,"), "{}", lines[4]);
+    assert!(lines[4].starts_with("3,0.9,0.6,failed,"), "{}", lines[4]);
     // Traces of the runs that ran.
     assert!(out.join("traces/run-000000000000.csv").exists());
     // Plots and the summary with the worst cases.
@@ -328,7 +328,7 @@ fn a_failed_run_is_a_row_with_its_error_and_csv_and_parquet_are_readable() {
     assert!(o.status.success(), "{err}");
     let md = std::fs::read_to_string(out.join("plots/summary.md")).unwrap();
     assert!(md.contains("## Worst 3 runs"), "{md}");
-    assert!(md.contains("surface[2].from_s = 2.0"), "{md}");
+    assert!(md.contains("surface[2].from_s = 1.2"), "{md}");
     assert!(md.contains("## Failed runs (1)"), "{md}");
     for ext in ["png", "svg"] {
         assert!(
