@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use parquet::basic::{Compression, ConvertedType, LogicalType, Repetition, Type as PhysicalType};
+use parquet::column::reader::ColumnReader;
 use parquet::data_type::{BoolType, ByteArray, ByteArrayType, DoubleType, Int64Type};
 use parquet::file::properties::WriterProperties;
 use parquet::file::reader::{FileReader, SerializedFileReader};
@@ -356,17 +357,50 @@ pub fn read_rows(dir: &Path) -> Result<(Vec<String>, Vec<Vec<Value>>), SweepErro
     Ok((names.unwrap_or_default(), rows))
 }
 
-/// The run indices already written under `dir/runs/` (for `--resume`).
+/// The run indices already written under `dir/runs/` (for `--resume`): only the `run_index`
+/// column is read, so resuming a large sweep does not load its rows.
 ///
 /// # Errors
-/// Unreadable parts.
+/// Unreadable parts, or parts whose first column is not `run_index`.
 pub fn written_indices(dir: &Path) -> Result<BTreeSet<u64>, SweepError> {
-    let (_, rows) = read_rows(dir)?;
-    Ok(rows
-        .iter()
-        .filter_map(|r| match r.first() {
-            Some(Value::Int(i)) => u64::try_from(*i).ok(),
-            _ => None,
-        })
-        .collect())
+    let mut out = BTreeSet::new();
+    for path in part_files(dir)? {
+        let bad = |what: String| {
+            SweepError::Mismatch(format!(
+                "{}: not a readable runs table: {what}",
+                path.display()
+            ))
+        };
+        let f = File::open(&path).map_err(|source| io_err(&path, "reading", source))?;
+        let reader = SerializedFileReader::new(f).map_err(|e| bad(e.to_string()))?;
+        let first = reader
+            .metadata()
+            .file_metadata()
+            .schema_descr()
+            .columns()
+            .first()
+            .map(|c| c.name().to_owned());
+        if first.as_deref() != Some("run_index") {
+            return Err(bad("the first column is not `run_index`".into()));
+        }
+        for g in 0..reader.num_row_groups() {
+            let group = reader.get_row_group(g).map_err(|e| bad(e.to_string()))?;
+            let ColumnReader::Int64ColumnReader(mut r) =
+                group.get_column_reader(0).map_err(|e| bad(e.to_string()))?
+            else {
+                return Err(bad("`run_index` is not INT64".into()));
+            };
+            let mut vals = Vec::new();
+            loop {
+                let (records, _, _) = r
+                    .read_records(4096, None, None, &mut vals)
+                    .map_err(|e| bad(e.to_string()))?;
+                if records == 0 {
+                    break;
+                }
+            }
+            out.extend(vals.into_iter().filter_map(|i| u64::try_from(i).ok()));
+        }
+    }
+    Ok(out)
 }
