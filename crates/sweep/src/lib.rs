@@ -272,6 +272,28 @@ pub fn run_one(spec: &Spec, run_index: u64, traces: Option<TraceHook<'_>>) -> Ro
     row
 }
 
+/// [`run_one`], with a panic in the run (a bug) caught and turned into a `failed` row, so that
+/// one run never ends the sweep.
+fn run_guarded(spec: &Spec, run_index: u64, traces: Option<TraceHook<'_>>) -> Row {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        run_one(spec, run_index, traces)
+    }))
+    .unwrap_or_else(|payload| {
+        let what = payload
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_owned())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".into());
+        Row {
+            run_index,
+            params: spec.params(run_index),
+            status: "failed".into(),
+            error: Some(format!("the run panicked (a bug): {what}")),
+            metrics: vec![Value::Null; metric_columns().len()],
+        }
+    })
+}
+
 /// Called with each run's trace (for `--traces`), from the worker threads.
 pub type TraceHook<'a> = &'a (dyn Fn(u64, &Trace) -> std::io::Result<()> + Sync);
 
@@ -456,7 +478,7 @@ pub fn run_sweep(
                     if stopped() {
                         return None;
                     }
-                    let row = run_one(spec, r, opts.traces);
+                    let row = run_guarded(spec, r, opts.traces);
                     let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                     if let Some(p) = opts.progress {
                         p(n);

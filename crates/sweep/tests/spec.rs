@@ -241,3 +241,31 @@ fn every_summary_key_is_a_column_and_rows_do_not_depend_on_threads_or_shards() {
         Err(SweepError::Shard { .. })
     ));
 }
+
+#[test]
+fn a_panicking_run_is_a_failed_row_not_the_end_of_the_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = spec(
+        dir.path(),
+        "scenario = \"base.toml\"\n[[axis]]\npath = \"seed\"\nvalues = [1, 2, 3]\n",
+    )
+    .unwrap();
+    let hook = |i: u64, _: &absbench_sim::Trace| -> std::io::Result<()> {
+        assert_ne!(i, 1, "a bug in run 1");
+        Ok(())
+    };
+    let mut sink = VecSink::default();
+    let opts = SweepOptions {
+        traces: Some(&hook),
+        ..SweepOptions::default()
+    };
+    let sum = run_sweep(&s, &opts, &mut sink).unwrap();
+    assert_eq!((sum.written, sum.failed), (3, 1));
+    assert_eq!(sink.rows[1].status, "failed");
+    let e = sink.rows[1].error.as_deref().unwrap();
+    assert!(
+        e.contains("panicked") && e.contains("a bug in run 1"),
+        "{e}"
+    );
+    assert_eq!(sink.rows[0].status, "completed");
+}
