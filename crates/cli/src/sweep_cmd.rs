@@ -222,16 +222,16 @@ fn run_cmd(args: &RunArgs) -> anyhow::Result<ExitCode> {
         opts.traces = Some(&hook);
     }
     let mut sink = PartWriter::create(out, absbench_sweep::columns(&spec), args.csv)?;
+    let started = std::time::Instant::now();
     let result = absbench_sweep::run_sweep(&spec, &opts, &mut sink);
     bar.finish_and_clear();
     let s = match result {
         Ok(s) => s,
         Err(e) => {
             let msg = format!("{e:#}");
-            write_json(
-                &summary_path,
-                &summary_json(&spec, args, "failed", None, Some(&msg)),
-            )?;
+            let mut v = summary_json(&spec, args, "failed", None, Some(&msg));
+            v["at_s"] = started.elapsed().as_secs_f64().into();
+            write_json(&summary_path, &v)?;
             return Err(e.into());
         }
     };
@@ -333,22 +333,16 @@ fn merge_cmd(args: &MergeArgs) -> anyhow::Result<ExitCode> {
                 .with_context(|| format!("writing {}", f("csv").display()))?;
         }
     }
+    // The merge itself completed; runs in none of the folders are counted (and said on stderr).
     let missing = manifest.total_runs.saturating_sub(all.len() as u64);
-    let status = if missing == 0 { "completed" } else { "failed" };
-    let mut v = serde_json::json!({
-        "status": status,
+    let v = serde_json::json!({
+        "status": "completed",
         "name": manifest.name,
         "total_runs": manifest.total_runs,
         "written": all.len(),
+        "missing_runs": missing,
         "merged_from": args.dirs,
     });
-    if missing > 0 {
-        v["reason"] = format!(
-            "{missing} of {} runs are in none of the folders",
-            manifest.total_runs
-        )
-        .into();
-    }
     write_json(&args.out.join("summary.json"), &v)?;
     eprintln!(
         "{}: {} rows from {} folders{}",

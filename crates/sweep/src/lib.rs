@@ -32,8 +32,8 @@ use rayon::prelude::*;
 
 pub use overrides::{Step, parse_path};
 pub use spec::{
-    Axis, AxisForm, CONFIRM_RUNS, Distribution, MAX_AXIS_VALUES, MAX_LHS_SAMPLES, MAX_SPEC_BYTES,
-    Sampling, Spec,
+    Axis, AxisForm, CONFIRM_RUNS, Distribution, MAX_AXIS_VALUES, MAX_CHECKED_VALUES,
+    MAX_LHS_SAMPLES, MAX_SPEC_BYTES, Sampling, Spec,
 };
 pub use value::{Column, ColumnKind, Value};
 

@@ -429,12 +429,11 @@ impl Spec {
         }
         for (i, a) in self.axes.iter().enumerate() {
             let mut params: Vec<Value> = alone.clone();
-            // Distinct values only (a seed axis of 10⁴ seeds checks quickly enough: ~50 µs each).
             let checked: Vec<Value> = match &a.form {
                 AxisForm::Draws { low, high, .. } => {
                     vec![Value::Float(*low), Value::Float(*high)]
                 }
-                _ => a.values.clone(),
+                _ => checked_values(&a.values),
             };
             for v in checked {
                 params[i] = v.clone();
@@ -492,6 +491,22 @@ impl Spec {
     pub fn axis_names(&self) -> Vec<String> {
         self.axes.iter().map(|a| a.path.clone()).collect()
     }
+}
+
+/// The most values of one list or range axis checked before the runs (each check parses the
+/// scenario, ≈ 0.1–0.3 ms).
+pub const MAX_CHECKED_VALUES: usize = 64;
+
+/// The values of a list or range checked before the runs: all of them up to
+/// [`MAX_CHECKED_VALUES`], else the first, the last and evenly spaced ones between.
+fn checked_values(values: &[Value]) -> Vec<Value> {
+    let n = values.len();
+    if n <= MAX_CHECKED_VALUES {
+        return values.to_vec();
+    }
+    (0..MAX_CHECKED_VALUES)
+        .map(|k| values[k * (n - 1) / (MAX_CHECKED_VALUES - 1)].clone())
+        .collect()
 }
 
 /// The problems of a scenario error, without the file and the lines (they refer to the generated

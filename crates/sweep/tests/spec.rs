@@ -171,6 +171,17 @@ fn bad_specs_name_the_line() {
         let e = spec(dir.path(), text).unwrap_err().to_string();
         assert!(e.contains(want), "{text:?}: {e}");
     }
+    // A long list is checked at its ends too.
+    let long: Vec<String> = (1..=200)
+        .map(|i| format!("{}.0", i))
+        .chain(["-1.0".into()])
+        .collect();
+    let text = format!(
+        "scenario = \"base.toml\"\n[[axis]]\npath = \"duration_s\"\nvalues = [{}]\n",
+        long.join(", ")
+    );
+    let e = spec(dir.path(), &text).unwrap_err().to_string();
+    assert!(e.contains("axis 0 `duration_s` = -1.0"), "{e}");
 }
 
 #[test]
@@ -268,4 +279,28 @@ fn a_panicking_run_is_a_failed_row_not_the_end_of_the_sweep() {
         "{e}"
     );
     assert_eq!(sink.rows[0].status, "completed");
+}
+
+#[test]
+fn more_than_a_million_runs_need_confirmation() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = spec(
+        dir.path(),
+        "scenario = \"base.toml\"\n[[axis]]\npath = \"seed\"\nfrom = 0\nto = 1000000\nstep = 1\n",
+    )
+    .unwrap();
+    assert_eq!(s.runs(), 1_000_001);
+    let e = absbench_sweep::check_size(&s, &SweepOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("1000001 runs"), "{e}");
+    let yes = SweepOptions {
+        confirm_large: true,
+        ..SweepOptions::default()
+    };
+    absbench_sweep::check_size(&s, &yes).unwrap();
+    let mut sink = VecSink::default();
+    assert!(matches!(
+        run_sweep(&s, &SweepOptions::default(), &mut sink),
+        Err(SweepError::TooManyRuns { runs: 1_000_001 })
+    ));
+    assert!(sink.rows.is_empty());
 }
