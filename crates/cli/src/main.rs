@@ -18,6 +18,7 @@ mod r13h_cmd;
 #[allow(dead_code)]
 mod signals;
 mod sim_cmd;
+mod sweep_cmd;
 mod virtual_bench_cmd;
 
 /// A virtual tire test bench for ABS control (Cabrera et al., IEEE TVT 2005).
@@ -42,6 +43,9 @@ enum Command {
     R13h(r13h_cmd::R13hArgs),
     /// Serves a scenario's bench (surfaces, bench parameters, sensors) over UDP for `rig`.
     VirtualBench(virtual_bench_cmd::VirtualBenchArgs),
+    /// Parameter sweeps: run a spec's runs on all cores, merge shards, plot robustness maps.
+    #[command(subcommand)]
+    Sweep(sweep_cmd::SweepCommand),
 }
 
 /// Exit code for bad input (and any other error).
@@ -78,5 +82,6 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Rig(a) => rig_cmd::run(&a),
         Command::R13h(a) => r13h_cmd::run(&a),
         Command::VirtualBench(a) => virtual_bench_cmd::run(&a),
+        Command::Sweep(cmd) => sweep_cmd::run(cmd),
     }
 }

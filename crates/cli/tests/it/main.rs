@@ -7,5 +7,6 @@ mod r13h;
 mod robust;
 mod signals;
 mod sim;
+mod sweep;
 mod util;
 mod virtual_bench;
