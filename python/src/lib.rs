@@ -1,0 +1,322 @@
+//! The native part of the `absbench` Python package: runs scenarios and evaluates fuzzy systems
+//! without going through files. The Python layer (`absbench/__init__.py`) turns what these
+//! functions return (JSON text, little-endian `f64` column bytes) into dicts, pyarrow tables and
+//! NumPy arrays.
+//!
+//! Errors of bad input raise `absbench.Error` (a `ValueError`) whose message is the one the CLI
+//! prints after `error: `: the file, the line and what is wrong.
+
+use std::error::Error as StdError;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use absbench_sim::metrics::{self, Summary};
+use absbench_sim::sink::trace_channel_names;
+use absbench_sim::{RunPlan, Runner, Scenario, SimError, Trace};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyBytes;
+use serde::Serialize;
+
+pyo3::create_exception!(
+    _native,
+    Error,
+    PyValueError,
+    "Bad input: a scenario, a sweep spec or a .fis file that cannot be used. The message names the file, the line and what is wrong, as the CLI's does."
+);
+
+/// An error and its sources joined by `: `, as the CLI prints them.
+fn message(e: &dyn StdError) -> String {
+    let mut out = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        out.push_str(": ");
+        out.push_str(&s.to_string());
+        source = s.source();
+    }
+    out
+}
+
+fn input_error(e: &dyn StdError) -> PyErr {
+    Error::new_err(message(e))
+}
+
+/// How a run ended, as `status` in `summary.json`.
+#[derive(Serialize, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+enum Status {
+    Completed,
+    Failed,
+}
+
+/// The same keys as the CLI's `summary.json`: the status, then the metrics.
+#[derive(Serialize)]
+struct SummaryFile<'a> {
+    status: Status,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    reason: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    at_s: Option<f64>,
+    warnings: Vec<String>,
+    #[serde(flatten)]
+    metrics: &'a Summary,
+}
+
+/// Loads a scenario: `kind` is `path` (a file), `toml` (the text of one) or `json` (a dict dumped
+/// as JSON, turned into TOML here). `label` is the file name used in messages and, for the two
+/// text forms, the base of relative paths inside the scenario.
+fn load_scenario(kind: &str, source: &str, label: &str) -> PyResult<Scenario> {
+    match kind {
+        "path" => Scenario::from_path(Path::new(source)).map_err(|e| input_error(&e)),
+        "toml" => Scenario::parse(source, Path::new(label)).map_err(|e| input_error(&e)),
+        "json" => {
+            let value: toml::Value = serde_json::from_str(source).map_err(|e| {
+                Error::new_err(format!(
+                    "{label}: the scenario dict cannot be written as TOML: {e} (TOML has no null)"
+                ))
+            })?;
+            let text = toml::to_string(&value).map_err(|e| {
+                Error::new_err(format!(
+                    "{label}: the scenario dict cannot be written as TOML: {e}"
+                ))
+            })?;
+            Scenario::parse(&text, Path::new(label)).map_err(|e| input_error(&e))
+        }
+        other => Err(PyValueError::new_err(format!(
+            "unknown scenario kind `{other}`"
+        ))),
+    }
+}
+
+/// One finished run: the trace and the summary (as JSON text).
+struct Done {
+    trace: Trace,
+    summary_json: String,
+}
+
+/// Plans, runs and summarises a scenario, as `absbench sim run` does in memory. A run that
+/// fails (a non-finite value) is a summary with `status = "failed"`, never an exception.
+fn simulate(scenario: &Scenario) -> Result<Done, String> {
+    let (trace, ended) = match RunPlan::new(scenario).and_then(|plan| Runner::new(&plan)) {
+        Ok(runner) => match runner.run() {
+            Ok(out) => (out.trace, None),
+            Err(e) => (e.trace, Some(e.error)),
+        },
+        Err(e) => (Trace::default(), Some(e)),
+    };
+    let summary = metrics::summarize(
+        &trace,
+        &scenario.metrics_config(),
+        &scenario.name,
+        scenario.controller_kind().name(),
+    );
+    let (status, reason, at_s) = match &ended {
+        None => (Status::Completed, None, None),
+        Some(e) => (Status::Failed, Some(e.to_string()), SimError::at_s(e)),
+    };
+    let file = SummaryFile {
+        status,
+        reason,
+        at_s,
+        warnings: scenario.warning_lines(),
+        metrics: &summary,
+    };
+    let summary_json = serde_json::to_string(&file).map_err(|e| e.to_string())?;
+    Ok(Done {
+        trace,
+        summary_json,
+    })
+}
+
+/// A column of `f64` as little-endian bytes, written straight into a new Python `bytes`.
+fn column_bytes<'py>(py: Python<'py>, col: &[f64]) -> PyResult<Bound<'py, PyBytes>> {
+    PyBytes::new_with(py, col.len() * 8, |buf| {
+        for (chunk, v) in buf.chunks_exact_mut(8).zip(col) {
+            chunk.copy_from_slice(&v.to_le_bytes());
+        }
+        Ok(())
+    })
+}
+
+/// What `run` hands to Python: summary JSON, column names, column bytes, row count.
+type RunResult<'py> = (String, Vec<&'static str>, Vec<Bound<'py, PyBytes>>, usize);
+
+/// Runs a scenario. Returns `(summary_json, names, columns, rows)`: each column is `rows`
+/// little-endian `f64` values.
+#[pyfunction]
+#[pyo3(signature = (kind, source, label))]
+fn run<'py>(py: Python<'py>, kind: &str, source: &str, label: &str) -> PyResult<RunResult<'py>> {
+    let scenario = load_scenario(kind, source, label)?;
+    let done = py
+        .detach(|| simulate(&scenario))
+        .map_err(pyo3::exceptions::PyRuntimeError::new_err)?;
+    let columns = done
+        .trace
+        .columns()
+        .iter()
+        .map(|c| column_bytes(py, c))
+        .collect::<PyResult<Vec<_>>>()?;
+    Ok((
+        done.summary_json,
+        trace_channel_names().to_vec(),
+        columns,
+        done.trace.len(),
+    ))
+}
+
+/// The trace's column names, in order.
+#[pyfunction]
+fn trace_columns() -> Vec<&'static str> {
+    trace_channel_names().to_vec()
+}
+
+/// Times `n` runs of a scenario entirely in Rust (load, plan, run, summarise; no Python objects),
+/// in seconds: the reference that `absbench.run`'s overhead is measured against.
+#[pyfunction]
+#[pyo3(signature = (kind, source, label, n))]
+fn time_rust_runs(
+    py: Python<'_>,
+    kind: &str,
+    source: &str,
+    label: &str,
+    n: usize,
+) -> PyResult<f64> {
+    let owned = (kind.to_owned(), source.to_owned(), label.to_owned());
+    py.detach(|| {
+        let start = Instant::now();
+        for _ in 0..n {
+            let scenario = load_scenario(&owned.0, &owned.1, &owned.2)?;
+            let done = simulate(&scenario).map_err(pyo3::exceptions::PyRuntimeError::new_err)?;
+            std::hint::black_box(&done.trace);
+        }
+        Ok(start.elapsed().as_secs_f64())
+    })
+}
+
+/// A fuzzy inference system read from a MATLAB `.fis` file.
+#[pyclass(frozen, module = "absbench._native")]
+struct Fis {
+    fis: absbench_fuzzy::Fis,
+    path: PathBuf,
+}
+
+#[pymethods]
+impl Fis {
+    /// Reads `path` (with `points` output samples for Mamdani defuzzification when given).
+    #[new]
+    #[pyo3(signature = (path, points = None))]
+    fn new(path: PathBuf, points: Option<usize>) -> PyResult<Self> {
+        let fis = absbench_fuzzy::Fis::from_path(&path).map_err(|e| input_error(&e))?;
+        let fis = match points {
+            Some(n) => fis
+                .try_with_points(n)
+                .map_err(|e| Error::new_err(format!("points {n}: {}", message(&e))))?,
+            None => fis,
+        };
+        Ok(Self { fis, path })
+    }
+
+    /// The system's name.
+    #[getter]
+    fn name(&self) -> &str {
+        self.fis.name()
+    }
+
+    /// The file it was read from.
+    #[getter]
+    fn path(&self) -> PathBuf {
+        self.path.clone()
+    }
+
+    /// The input variables' names.
+    #[getter]
+    fn inputs(&self) -> Vec<String> {
+        self.fis.inputs().iter().map(|v| v.name.clone()).collect()
+    }
+
+    /// The output variables' names.
+    #[getter]
+    fn outputs(&self) -> Vec<String> {
+        self.fis.outputs().iter().map(|v| v.name.clone()).collect()
+    }
+
+    /// The input variables' ranges, `[(min, max), ...]`.
+    #[getter]
+    fn input_ranges(&self) -> Vec<(f64, f64)> {
+        self.fis
+            .inputs()
+            .iter()
+            .map(|v| (v.range[0], v.range[1]))
+            .collect()
+    }
+
+    /// The output variables' ranges, `[(min, max), ...]`.
+    #[getter]
+    fn output_ranges(&self) -> Vec<(f64, f64)> {
+        self.fis
+            .outputs()
+            .iter()
+            .map(|v| (v.range[0], v.range[1]))
+            .collect()
+    }
+
+    /// The number of output samples of Mamdani defuzzification.
+    #[getter]
+    fn points(&self) -> usize {
+        self.fis.points()
+    }
+
+    /// Evaluates `rows` points given as little-endian `f64` bytes, row-major (`rows × inputs`);
+    /// returns `rows × outputs` values the same way.
+    fn eval_bytes<'py>(
+        &self,
+        py: Python<'py>,
+        data: &[u8],
+        rows: usize,
+    ) -> PyResult<Bound<'py, PyBytes>> {
+        let n_in = self.fis.inputs().len();
+        let n_out = self.fis.outputs().len();
+        if data.len() != rows * n_in * 8 {
+            return Err(PyValueError::new_err(format!(
+                "eval_bytes: {} bytes for {rows} rows of {n_in} inputs",
+                data.len()
+            )));
+        }
+        let out = py.detach(|| {
+            let mut scratch = self.fis.scratch();
+            let mut inputs = vec![0.0; n_in];
+            let mut out = vec![0.0; rows * n_out];
+            for (row, dst) in data.chunks_exact(n_in * 8).zip(out.chunks_exact_mut(n_out)) {
+                for (x, b) in inputs.iter_mut().zip(row.chunks_exact(8)) {
+                    let mut le = [0u8; 8];
+                    le.copy_from_slice(b);
+                    *x = f64::from_le_bytes(le);
+                }
+                self.fis.eval_into(&inputs, &mut scratch, dst);
+            }
+            out
+        });
+        column_bytes(py, &out)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Fis(name={:?}, inputs={:?}, outputs={:?}, path={:?})",
+            self.fis.name(),
+            self.inputs(),
+            self.outputs(),
+            self.path.display().to_string()
+        )
+    }
+}
+
+/// The native module.
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("Error", m.py().get_type::<Error>())?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(trace_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(time_rust_runs, m)?)?;
+    m.add_class::<Fis>()?;
+    Ok(())
+}
