@@ -57,10 +57,13 @@ def scenario_source(scenario: Scenario, base_dir: Union[str, "os.PathLike[str]",
     )
 
 
-def _table(names, columns, rows) -> pa.Table:
-    """The trace as a pyarrow Table whose columns wrap the bytes made by Rust (no copy)."""
+def _table(names, data, rows) -> pa.Table:
+    """The trace as a pyarrow Table whose columns are slices of the bytes made by Rust (no copy)."""
+    buf = pa.py_buffer(data)
+    width = rows * 8
     arrays = [
-        pa.Array.from_buffers(pa.float64(), rows, [None, pa.py_buffer(col)]) for col in columns
+        pa.Array.from_buffers(pa.float64(), rows, [None, buf.slice(i * width, width)])
+        for i in range(len(names))
     ]
     return pa.Table.from_arrays(arrays, names=list(names))
 
@@ -78,8 +81,8 @@ def run(scenario: Scenario, *, base_dir=None) -> Tuple[dict, pa.Table]:
     Raises :class:`Error` for a scenario that cannot be read or is invalid.
     """
     kind, source, label = scenario_source(scenario, base_dir)
-    summary_json, names, columns, rows = _native.run(kind, source, label)
-    return json.loads(summary_json), _table(names, columns, rows)
+    summary_json, names, data, rows = _native.run(kind, source, label)
+    return json.loads(summary_json), _table(names, data, rows)
 
 
 def trace_columns() -> list:

@@ -88,31 +88,21 @@ fn load_scenario(kind: &str, source: &str, label: &str) -> PyResult<Scenario> {
     }
 }
 
-/// One finished run: the trace and the summary (as JSON text).
-struct Done {
-    trace: Trace,
-    summary_json: String,
-}
-
-/// Plans, runs and summarises a scenario, as `absbench sim run` does in memory. A run that
-/// fails (a non-finite value) is a summary with `status = "failed"`, never an exception.
-fn simulate(scenario: &Scenario) -> Result<Done, String> {
-    let (trace, ended) = match RunPlan::new(scenario).and_then(|plan| Runner::new(&plan)) {
-        Ok(runner) => match runner.run() {
-            Ok(out) => (out.trace, None),
-            Err(e) => (e.trace, Some(e.error)),
-        },
-        Err(e) => (Trace::default(), Some(e)),
-    };
+/// The summary of a run that ended with `ended` (`None`: completed), as JSON text.
+fn summary_json(
+    scenario: &Scenario,
+    trace: &Trace,
+    ended: Option<&SimError>,
+) -> Result<String, String> {
     let summary = metrics::summarize(
-        &trace,
+        trace,
         &scenario.metrics_config(),
         &scenario.name,
         scenario.controller_kind().name(),
     );
-    let (status, reason, at_s) = match &ended {
+    let (status, reason, at_s) = match ended {
         None => (Status::Completed, None, None),
-        Some(e) => (Status::Failed, Some(e.to_string()), SimError::at_s(e)),
+        Some(e) => (Status::Failed, Some(e.to_string()), e.at_s()),
     };
     let file = SummaryFile {
         status,
@@ -121,47 +111,89 @@ fn simulate(scenario: &Scenario) -> Result<Done, String> {
         warnings: scenario.warning_lines(),
         metrics: &summary,
     };
-    let summary_json = serde_json::to_string(&file).map_err(|e| e.to_string())?;
-    Ok(Done {
-        trace,
-        summary_json,
+    serde_json::to_string(&file).map_err(|e| e.to_string())
+}
+
+/// The largest trace kept for reuse between runs of one thread, rows (beyond it, the memory is
+/// given back after the run).
+const KEEP_TRACE_ROWS: usize = Trace::RESERVE_CAP_ROWS;
+
+thread_local! {
+    /// The trace the runs of this thread record into: its memory is reused from run to run,
+    /// which spares the page faults of a fresh reservation (the rows are copied out to Python).
+    static TRACE: std::cell::RefCell<Trace> = std::cell::RefCell::new(Trace::default());
+}
+
+/// Plans, runs and summarises a scenario, as `absbench run` does in memory, recording into this
+/// thread's reused trace (which keeps the rows until the next run); `f` reads the trace and the
+/// summary JSON. A run that fails (a
+/// non-finite value) is a summary with `status = "failed"`, never an error here.
+fn simulate<R>(scenario: &Scenario, f: impl FnOnce(&Trace, String) -> R) -> Result<R, String> {
+    TRACE.with(|cell| {
+        let mut trace = cell.borrow_mut();
+        trace.clear();
+        let ended = match RunPlan::new(scenario).and_then(|plan| Runner::new(&plan)) {
+            Ok(mut runner) => {
+                let rows = runner.trace_capacity().min(Trace::RESERVE_CAP_ROWS);
+                if trace.spare_capacity() < rows {
+                    *trace = Trace::reserved_for(rows);
+                }
+                runner.run_into(&mut trace).err()
+            }
+            Err(e) => Some(e),
+        };
+        let json = summary_json(scenario, &trace, ended.as_ref())?;
+        Ok(f(&trace, json))
     })
 }
 
-/// A column of `f64` as little-endian bytes, written straight into a new Python `bytes`.
-fn column_bytes<'py>(py: Python<'py>, col: &[f64]) -> PyResult<Bound<'py, PyBytes>> {
-    PyBytes::new_with(py, col.len() * 8, |buf| {
-        for (chunk, v) in buf.chunks_exact_mut(8).zip(col) {
+/// The same run the way a Rust caller does it (`absbench_sim::run`: a fresh trace), for
+/// [`time_rust_runs`].
+fn simulate_plain(scenario: &Scenario) -> Result<(Trace, String), String> {
+    let (trace, ended) = match absbench_sim::run(scenario) {
+        Ok(out) => (out.trace, None),
+        Err(e) => (e.trace, Some(e.error)),
+    };
+    let json = summary_json(scenario, &trace, ended.as_ref())?;
+    Ok((trace, json))
+}
+
+/// Columns of `f64` as little-endian bytes, one after the other, written straight into one new
+/// Python `bytes` (one large block rather than one per column: the allocator then recycles it
+/// from run to run instead of mapping fresh pages each time).
+fn columns_bytes<'py>(py: Python<'py>, cols: &[&[f64]]) -> PyResult<Bound<'py, PyBytes>> {
+    let len = cols.iter().map(|c| c.len() * 8).sum();
+    PyBytes::new_with(py, len, |buf| {
+        let mut chunks = buf.chunks_exact_mut(8);
+        for (chunk, v) in chunks.by_ref().zip(cols.iter().flat_map(|c| c.iter())) {
             chunk.copy_from_slice(&v.to_le_bytes());
         }
         Ok(())
     })
 }
 
-/// What `run` hands to Python: summary JSON, column names, column bytes, row count.
-type RunResult<'py> = (String, Vec<&'static str>, Vec<Bound<'py, PyBytes>>, usize);
+/// What `run` hands to Python: summary JSON, column names, the columns' bytes, row count.
+type RunResult<'py> = (String, Vec<&'static str>, Bound<'py, PyBytes>, usize);
 
-/// Runs a scenario. Returns `(summary_json, names, columns, rows)`: each column is `rows`
-/// little-endian `f64` values.
+/// Runs a scenario. Returns `(summary_json, names, data, rows)`: `data` holds the columns one
+/// after the other, each `rows` little-endian `f64` values.
 #[pyfunction]
 #[pyo3(signature = (kind, source, label))]
 fn run<'py>(py: Python<'py>, kind: &str, source: &str, label: &str) -> PyResult<RunResult<'py>> {
     let scenario = load_scenario(kind, source, label)?;
-    let done = py
-        .detach(|| simulate(&scenario))
-        .map_err(pyo3::exceptions::PyRuntimeError::new_err)?;
-    let columns = done
-        .trace
-        .columns()
-        .iter()
-        .map(|c| column_bytes(py, c))
-        .collect::<PyResult<Vec<_>>>()?;
-    Ok((
-        done.summary_json,
-        trace_channel_names().to_vec(),
-        columns,
-        done.trace.len(),
-    ))
+    // The run without the GIL; the copy into Python bytes with it.
+    let run_done = py.detach(|| simulate(&scenario, |_, json| json));
+    let json = run_done.map_err(pyo3::exceptions::PyRuntimeError::new_err)?;
+    TRACE.with(|cell| {
+        let trace = cell.borrow();
+        let columns = columns_bytes(py, &trace.columns())?;
+        let rows = trace.len();
+        drop(trace);
+        if rows > KEEP_TRACE_ROWS {
+            *cell.borrow_mut() = Trace::default();
+        }
+        Ok((json, trace_channel_names().to_vec(), columns, rows))
+    })
 }
 
 /// The trace's column names, in order.
@@ -186,8 +218,9 @@ fn time_rust_runs(
         let start = Instant::now();
         for _ in 0..n {
             let scenario = load_scenario(&owned.0, &owned.1, &owned.2)?;
-            let done = simulate(&scenario).map_err(pyo3::exceptions::PyRuntimeError::new_err)?;
-            std::hint::black_box(&done.trace);
+            let done =
+                simulate_plain(&scenario).map_err(pyo3::exceptions::PyRuntimeError::new_err)?;
+            std::hint::black_box(&done);
         }
         Ok(start.elapsed().as_secs_f64())
     })
@@ -296,7 +329,7 @@ impl Fis {
             }
             out
         });
-        column_bytes(py, &out)
+        columns_bytes(py, &[&out])
     }
 
     fn __repr__(&self) -> String {
