@@ -22,35 +22,35 @@ import pyarrow as pa
 from . import _native
 from ._native import Error
 
-__all__ = ["Error", "Fis", "run", "scenario_source", "trace_columns", "sweep"]
+__all__ = ["Error", "Fis", "SweepSpec", "run", "scenario_source", "sweep", "trace_columns"]
 
 Scenario = Union[str, "os.PathLike[str]", Mapping[str, Any]]
 
 
-def scenario_source(scenario: Scenario, base_dir: Union[str, "os.PathLike[str]", None] = None) -> Tuple[str, str, str]:
+def scenario_source(scenario: Scenario, path=None) -> Tuple[str, str, str]:
     """How the native layer reads ``scenario``: ``(kind, source, label)``.
 
     - an ``os.PathLike`` (``pathlib.Path``) is a file;
-    - a ``str`` holding a newline or ``=`` is the TOML text of a scenario, any other ``str`` a path;
-    - a mapping (``dict``) is a scenario as TOML tables would load it.
+    - a ``str`` holding a newline or ``=`` is TOML text, any other ``str`` a path;
+    - a mapping (``dict``) is a document as TOML tables would load it.
 
-    For the two in-memory forms, messages name the scenario ``<string>`` or ``<dict>``, and
-    relative paths inside it (``.fis`` files, curves) are taken from ``base_dir`` (default: the
-    current directory).
+    For the two in-memory forms, ``path`` is the file name that messages give and whose folder
+    relative paths inside (``.fis`` files, curves, a sweep's base scenario) are taken from;
+    default ``<string>`` or ``<dict>`` in the current folder.
     """
-    base = Path(base_dir) if base_dir is not None else Path()
     if isinstance(scenario, os.PathLike):
         return ("path", os.fspath(scenario), os.fspath(scenario))
     if isinstance(scenario, str):
         if "\n" in scenario or "=" in scenario:
-            return ("toml", scenario, str(base / "<string>"))
+            return ("toml", scenario, os.fspath(path) if path is not None else "<string>")
         return ("path", scenario, scenario)
     if isinstance(scenario, Mapping):
+        label = os.fspath(path) if path is not None else "<dict>"
         try:
             text = json.dumps(scenario, allow_nan=False)
         except (TypeError, ValueError) as e:
-            raise Error(f"<dict>: the scenario cannot be written as TOML: {e}") from None
-        return ("json", text, str(base / "<dict>"))
+            raise Error(f"{label}: the document cannot be written as TOML: {e}") from None
+        return ("json", text, label)
     raise TypeError(
         "scenario must be a path, the TOML text of a scenario or a dict, "
         f"not {type(scenario).__name__}"
@@ -68,8 +68,12 @@ def _table(names, data, rows) -> pa.Table:
     return pa.Table.from_arrays(arrays, names=list(names))
 
 
-def run(scenario: Scenario, *, base_dir=None) -> Tuple[dict, pa.Table]:
+def run(scenario: Scenario, *, path=None, trace: bool = True) -> Tuple[dict, "pa.Table | None"]:
     """Runs one scenario in memory; returns ``(summary, trace)``.
+
+    ``scenario`` is a path, the TOML text of a scenario or a dict (see :func:`scenario_source`,
+    which also says what ``path`` does). With ``trace=False`` the trace is not handed over
+    (``None``), which saves copying it when only the summary is wanted.
 
     ``summary`` is the dict that ``summary.json`` of ``absbench sim run`` holds (``status``,
     ``reason`` and ``at_s`` when the run failed, ``warnings``, then every metric). ``trace`` is a
@@ -80,9 +84,9 @@ def run(scenario: Scenario, *, base_dir=None) -> Tuple[dict, pa.Table]:
     ``status == "failed"`` with the ``reason``, and the trace holds the rows up to it.
     Raises :class:`Error` for a scenario that cannot be read or is invalid.
     """
-    kind, source, label = scenario_source(scenario, base_dir)
-    summary_json, names, data, rows = _native.run(kind, source, label)
-    return json.loads(summary_json), _table(names, data, rows)
+    kind, source, label = scenario_source(scenario, path)
+    summary_json, names, data, rows = _native.run(kind, source, label, trace)
+    return json.loads(summary_json), (_table(names, data, rows) if trace else None)
 
 
 def trace_columns() -> list:
@@ -135,8 +139,83 @@ class Fis:
         return repr(self._fis)
 
 
-def sweep(spec, **kwargs):
-    """Runs a sweep spec in memory; returns the runs table (see :mod:`absbench.sweep`)."""
-    from ._sweep import sweep as _sweep
+_ARROW_TYPES = {"bool": pa.bool_(), "int": pa.int64(), "float": pa.float64(), "str": pa.string()}
 
-    return _sweep(spec, **kwargs)
+
+class SweepSpec:
+    """A sweep spec (path, TOML text or dict): the base scenario, the axes and the sampling.
+
+    Parsing checks every axis against the base scenario, so a bad key or value raises
+    :class:`Error` here, naming the axis and the key, before any run.
+    """
+
+    def __init__(self, spec, *, path=None):
+        if isinstance(spec, Mapping):
+            _, js, label = scenario_source(spec, path)
+            kind, source = "toml", _native.json_to_toml(js, label)
+        else:
+            kind, source, label = scenario_source(spec, path)
+        self._sweep = _native.Sweep(kind, source, label)
+        self._schema = pa.schema(
+            [
+                pa.field(n, _ARROW_TYPES[k], nullable=(n != "run_index"))
+                for n, k in self._sweep.columns
+            ]
+        )
+
+    name = property(lambda self: self._sweep.name, doc="The spec's name.")
+    runs = property(lambda self: self._sweep.runs, doc="Runs of the whole sweep.")
+    axes = property(lambda self: list(self._sweep.axes), doc="The axes' dotted paths.")
+    scenario_path = property(lambda self: self._sweep.scenario_path, doc="The base scenario.")
+    schema = property(lambda self: self._schema, doc="The runs table's pyarrow schema.")
+
+    def params(self, run_index: int) -> dict:
+        """Run ``run_index``'s axis values, ``{axis path: value}``."""
+        return dict(zip(self.axes, self._sweep.params(run_index)))
+
+    def scenario(self, run_index: int) -> str:
+        """The TOML text of run ``run_index``'s scenario (run it with
+        ``absbench.run(text, path=spec.scenario_path)``); raises :class:`Error` when that
+        scenario is invalid (its row is then ``spec.row(run_index)``)."""
+        return self._sweep.scenario(run_index)
+
+    def row(self, run_index: int, summary: Union[dict, None] = None) -> dict:
+        """The runs-table row of run ``run_index`` from the summary that :func:`run` gave for
+        its scenario (``None``: the scenario was invalid): the row ``absbench sweep run``
+        writes, as ``{column: value}``."""
+        return dict(zip(self._schema.names, self._sweep.row(run_index, summary)))
+
+    def table(self, rows) -> pa.Table:
+        """A runs table (this spec's schema) from rows made by :meth:`row`."""
+        return pa.Table.from_pylist(list(rows), schema=self._schema)
+
+    def run_rows(self, run_indices) -> pa.Table:
+        """Runs the given runs in this thread (in Rust, one after the other); their rows."""
+        cols = self._sweep.run_rows([int(i) for i in run_indices])
+        return self._columns_table(cols)
+
+    def run(self, *, shard=None, threads=None, confirm_large=False) -> pa.Table:
+        """Runs the sweep, or shard ``(I, N)`` of it, on all cores; the runs table."""
+        if isinstance(shard, str):
+            i, _, n = shard.partition("/")
+            shard = (int(i), int(n))
+        cols = self._sweep.run(shard, threads, confirm_large)
+        return self._columns_table(cols)
+
+    def _columns_table(self, cols) -> pa.Table:
+        arrays = [pa.array(c, type=f.type) for c, f in zip(cols, self._schema)]
+        return pa.Table.from_arrays(arrays, schema=self._schema)
+
+    def __repr__(self) -> str:
+        return repr(self._sweep)
+
+
+def sweep(spec, *, path=None, shard=None, threads=None, confirm_large=False) -> pa.Table:
+    """Runs a sweep spec (path, TOML text or dict) on all cores and returns the runs table: one
+    row per run with ``run_index``, the axis values, ``status``, ``error`` and every summary
+    metric; the same rows as ``absbench sweep run`` writes to ``runs/``.
+
+    ``shard="I/N"`` (or ``(I, N)``) runs only the runs whose index mod N is I − 1. A spec of more
+    than 10⁶ runs needs ``confirm_large=True``. Raises :class:`Error` for a bad spec.
+    """
+    return SweepSpec(spec, path=path).run(shard=shard, threads=threads, confirm_large=confirm_large)

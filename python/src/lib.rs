@@ -13,6 +13,7 @@ use std::time::Instant;
 use absbench_sim::metrics::{self, Summary};
 use absbench_sim::sink::trace_channel_names;
 use absbench_sim::{RunPlan, Runner, Scenario, SimError, Trace};
+use absbench_sweep::{ColumnKind, Row, Spec, SweepOptions, Value, VecSink};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
@@ -70,16 +71,7 @@ fn load_scenario(kind: &str, source: &str, label: &str) -> PyResult<Scenario> {
         "path" => Scenario::from_path(Path::new(source)).map_err(|e| input_error(&e)),
         "toml" => Scenario::parse(source, Path::new(label)).map_err(|e| input_error(&e)),
         "json" => {
-            let value: toml::Value = serde_json::from_str(source).map_err(|e| {
-                Error::new_err(format!(
-                    "{label}: the scenario dict cannot be written as TOML: {e} (TOML has no null)"
-                ))
-            })?;
-            let text = toml::to_string(&value).map_err(|e| {
-                Error::new_err(format!(
-                    "{label}: the scenario dict cannot be written as TOML: {e}"
-                ))
-            })?;
+            let text = json_toml(source, label)?;
             Scenario::parse(&text, Path::new(label)).map_err(|e| input_error(&e))
         }
         other => Err(PyValueError::new_err(format!(
@@ -177,23 +169,52 @@ type RunResult<'py> = (String, Vec<&'static str>, Bound<'py, PyBytes>, usize);
 
 /// Runs a scenario. Returns `(summary_json, names, data, rows)`: `data` holds the columns one
 /// after the other, each `rows` little-endian `f64` values.
+/// Without `trace`, `data` is empty (the rows are not copied).
 #[pyfunction]
-#[pyo3(signature = (kind, source, label))]
-fn run<'py>(py: Python<'py>, kind: &str, source: &str, label: &str) -> PyResult<RunResult<'py>> {
+#[pyo3(signature = (kind, source, label, trace = true))]
+fn run<'py>(
+    py: Python<'py>,
+    kind: &str,
+    source: &str,
+    label: &str,
+    trace: bool,
+) -> PyResult<RunResult<'py>> {
+    let trace_wanted = trace;
     let scenario = load_scenario(kind, source, label)?;
     // The run without the GIL; the copy into Python bytes with it.
     let run_done = py.detach(|| simulate(&scenario, |_, json| json));
     let json = run_done.map_err(pyo3::exceptions::PyRuntimeError::new_err)?;
     TRACE.with(|cell| {
         let trace = cell.borrow();
-        let columns = columns_bytes(py, &trace.columns())?;
-        let rows = trace.len();
+        let (columns, rows) = if trace_wanted {
+            (columns_bytes(py, &trace.columns())?, trace.len())
+        } else {
+            (PyBytes::new(py, &[]), 0)
+        };
+        let len = trace.len();
         drop(trace);
-        if rows > KEEP_TRACE_ROWS {
+        if len > KEEP_TRACE_ROWS {
             *cell.borrow_mut() = Trace::default();
         }
         Ok((json, trace_channel_names().to_vec(), columns, rows))
     })
+}
+
+/// A document dumped as JSON (a dict), as TOML text: the same conversion scenario dicts get.
+/// `label` names the dict in messages.
+#[pyfunction]
+fn json_to_toml(json: &str, label: &str) -> PyResult<String> {
+    json_toml(json, label)
+}
+
+fn json_toml(json: &str, label: &str) -> PyResult<String> {
+    let value: toml::Value = serde_json::from_str(json).map_err(|e| {
+        Error::new_err(format!(
+            "{label}: the dict cannot be written as TOML: {e} (TOML has no null)"
+        ))
+    })?;
+    toml::to_string(&value)
+        .map_err(|e| Error::new_err(format!("{label}: the dict cannot be written as TOML: {e}")))
 }
 
 /// The trace's column names, in order.
@@ -343,13 +364,294 @@ impl Fis {
     }
 }
 
+/// A cell of the runs table as a Python object.
+fn cell_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match v {
+        Value::Null => py.None().into_bound(py),
+        Value::Bool(b) => b.into_pyobject(py)?.to_owned().into_any(),
+        Value::Int(i) => i.into_pyobject(py)?.into_any(),
+        Value::Float(f) => f.into_pyobject(py)?.into_any(),
+        Value::Str(t) => t.into_pyobject(py)?.into_any(),
+    })
+}
+
+/// A JSON-like Python object (from `json.loads`) as a `serde_json` value, numbers exactly.
+fn py_json(v: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
+    use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+    Ok(if v.is_none() {
+        serde_json::Value::Null
+    } else if let Ok(b) = v.cast::<PyBool>() {
+        serde_json::Value::Bool(b.is_true())
+    } else if v.is_instance_of::<PyInt>() {
+        match v.extract::<i64>() {
+            Ok(i) => serde_json::Value::from(i),
+            Err(_) => serde_json::Value::from(v.extract::<u64>()?),
+        }
+    } else if let Ok(f) = v.cast::<PyFloat>() {
+        serde_json::Number::from_f64(f.value()).map_or(serde_json::Value::Null, Into::into)
+    } else if v.is_instance_of::<PyString>() {
+        serde_json::Value::String(v.extract::<String>()?)
+    } else if let Ok(d) = v.cast::<PyDict>() {
+        let mut map = serde_json::Map::new();
+        for (k, x) in d.iter() {
+            map.insert(k.extract::<String>()?, py_json(&x)?);
+        }
+        serde_json::Value::Object(map)
+    } else if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        serde_json::Value::Array(
+            v.try_iter()?
+                .map(|x| py_json(&x?))
+                .collect::<PyResult<Vec<_>>>()?,
+        )
+    } else {
+        return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "not a summary value: {}",
+            v.get_type().name()?
+        )));
+    })
+}
+
+/// Rows as columns of Python objects, in `columns` order (`None` for missing).
+fn rows_columns<'py>(
+    py: Python<'py>,
+    ncols: usize,
+    rows: &[Row],
+) -> PyResult<Vec<Vec<Bound<'py, PyAny>>>> {
+    let mut cols: Vec<Vec<Bound<'py, PyAny>>> =
+        (0..ncols).map(|_| Vec::with_capacity(rows.len())).collect();
+    for row in rows {
+        for (col, cell) in cols.iter_mut().zip(row.cells()) {
+            col.push(cell_py(py, &cell)?);
+        }
+    }
+    Ok(cols)
+}
+
+/// A sweep spec: the base scenario, the axes and how runs are chosen from them.
+#[pyclass(frozen, module = "absbench._native")]
+struct Sweep {
+    spec: Spec,
+}
+
+#[pymethods]
+impl Sweep {
+    /// Parses a spec: `kind` is `path` or `toml` (text, then `label` names it in messages and
+    /// its folder is the base of the scenario's path).
+    #[new]
+    #[pyo3(signature = (kind, source, label))]
+    fn new(kind: &str, source: &str, label: &str) -> PyResult<Self> {
+        let spec = match kind {
+            "path" => Spec::from_path(Path::new(source)),
+            "toml" => Spec::parse(source, Path::new(label)),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "unknown spec kind `{other}`"
+                )));
+            }
+        }
+        .map_err(|e| input_error(&e))?;
+        Ok(Self { spec })
+    }
+
+    /// The spec's name.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.spec.name
+    }
+
+    /// The base scenario's file.
+    #[getter]
+    fn scenario_path(&self) -> PathBuf {
+        self.spec.scenario_path.clone()
+    }
+
+    /// The number of runs of the whole sweep.
+    #[getter]
+    fn runs(&self) -> u64 {
+        self.spec.runs()
+    }
+
+    /// The axes' dotted paths, in order.
+    #[getter]
+    fn axes(&self) -> Vec<String> {
+        self.spec.axes.iter().map(|a| a.path.clone()).collect()
+    }
+
+    /// The runs table's columns: `[(name, kind)]`, kind one of `bool`, `int`, `float`, `str`.
+    #[getter]
+    fn columns(&self) -> Vec<(String, &'static str)> {
+        absbench_sweep::columns(&self.spec)
+            .into_iter()
+            .map(|c| {
+                let kind = match c.kind {
+                    ColumnKind::Bool => "bool",
+                    ColumnKind::Int => "int",
+                    ColumnKind::Float => "float",
+                    ColumnKind::Str => "str",
+                };
+                (c.name, kind)
+            })
+            .collect()
+    }
+
+    /// Run `run_index`'s axis values, in axis order.
+    fn params<'py>(&self, py: Python<'py>, run_index: u64) -> PyResult<Vec<Bound<'py, PyAny>>> {
+        self.check_index(run_index)?;
+        self.spec
+            .params(run_index)
+            .iter()
+            .map(|v| cell_py(py, v))
+            .collect()
+    }
+
+    /// The scenario TOML of run `run_index`; raises `Error` when it is not a valid scenario (its
+    /// row is then `row(run_index)`).
+    fn scenario(&self, run_index: u64) -> PyResult<String> {
+        self.check_index(run_index)?;
+        self.spec
+            .scenario(run_index)
+            .and_then(|_| self.spec.scenario_text(run_index))
+            .map_err(|e| Error::new_err(format!("run {run_index}: invalid scenario: {e}")))
+    }
+
+    /// The row of run `run_index` from the summary that `absbench.run` gave for its scenario
+    /// (`None`: the scenario was invalid), as a list of cells in `columns` order: the same row
+    /// as `absbench sweep run` writes.
+    #[pyo3(signature = (run_index, summary = None))]
+    fn row<'py>(
+        &self,
+        py: Python<'py>,
+        run_index: u64,
+        summary: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Vec<Bound<'py, PyAny>>> {
+        self.check_index(run_index)?;
+        let metric_cols = absbench_sweep::metric_columns();
+        let nulls = || vec![Value::Null; metric_cols.len()];
+        let params = self.spec.params(run_index);
+        let row = match summary {
+            None => Row {
+                run_index,
+                params,
+                status: "failed".into(),
+                error: Some(match self.spec.scenario(run_index) {
+                    Err(e) => format!("invalid scenario: {e}"),
+                    Ok(_) => "invalid scenario".into(),
+                }),
+                metrics: nulls(),
+            },
+            Some(summary) => {
+                let json = py_json(summary)?;
+                let status = json
+                    .get("status")
+                    .and_then(|v| v.as_str())
+                    .unwrap_or("failed")
+                    .to_owned();
+                let error = json
+                    .get("reason")
+                    .and_then(|v| v.as_str())
+                    .map(str::to_owned);
+                // A bench or controller that could not be built has no time (`at_s`) and no
+                // metrics; a run that failed part-way keeps the metrics of what it recorded.
+                let built = status == "completed" || json.get("at_s").is_some();
+                let metrics = if built {
+                    metric_cols
+                        .iter()
+                        .map(|c| match json.get(&c.name) {
+                            None => Value::Null,
+                            Some(v @ serde_json::Value::Array(_)) => Value::Str(v.to_string()),
+                            Some(v) => Value::from_json(v),
+                        })
+                        .collect()
+                } else {
+                    nulls()
+                };
+                Row {
+                    run_index,
+                    params,
+                    status,
+                    error,
+                    metrics,
+                }
+            }
+        };
+        row.cells().iter().map(|v| cell_py(py, v)).collect()
+    }
+
+    /// Runs the given runs one after the other in this thread (without the GIL) and returns
+    /// their rows as columns (`columns` order).
+    fn run_rows<'py>(
+        &self,
+        py: Python<'py>,
+        run_indices: Vec<u64>,
+    ) -> PyResult<Vec<Vec<Bound<'py, PyAny>>>> {
+        for &r in &run_indices {
+            self.check_index(r)?;
+        }
+        let rows: Vec<Row> = py.detach(|| {
+            run_indices
+                .iter()
+                .map(|&r| absbench_sweep::run_one(&self.spec, r, None))
+                .collect()
+        });
+        rows_columns(py, absbench_sweep::columns(&self.spec).len(), &rows)
+    }
+
+    /// Runs the sweep (or shard `I/N`) on `threads` threads (default: one per core) and returns
+    /// every row as columns (`columns` order), in run-index order.
+    #[pyo3(signature = (shard = None, threads = None, confirm_large = false))]
+    fn run<'py>(
+        &self,
+        py: Python<'py>,
+        shard: Option<(u64, u64)>,
+        threads: Option<usize>,
+        confirm_large: bool,
+    ) -> PyResult<Vec<Vec<Bound<'py, PyAny>>>> {
+        let opts = SweepOptions {
+            shard,
+            threads,
+            confirm_large,
+            ..SweepOptions::default()
+        };
+        absbench_sweep::check_size(&self.spec, &opts).map_err(|e| input_error(&e))?;
+        let mut sink = VecSink::default();
+        py.detach(|| absbench_sweep::run_sweep(&self.spec, &opts, &mut sink))
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(message(&e)))?;
+        rows_columns(py, absbench_sweep::columns(&self.spec).len(), &sink.rows)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Sweep(name={:?}, runs={}, axes={:?})",
+            self.spec.name,
+            self.spec.runs(),
+            self.axes()
+        )
+    }
+}
+
+impl Sweep {
+    fn check_index(&self, run_index: u64) -> PyResult<()> {
+        if run_index < self.spec.runs() {
+            Ok(())
+        } else {
+            Err(pyo3::exceptions::PyIndexError::new_err(format!(
+                "run {run_index}: the sweep has {} runs (0..{})",
+                self.spec.runs(),
+                self.spec.runs()
+            )))
+        }
+    }
+}
+
 /// The native module.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Error", m.py().get_type::<Error>())?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(trace_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(json_to_toml, m)?)?;
     m.add_function(wrap_pyfunction!(time_rust_runs, m)?)?;
     m.add_class::<Fis>()?;
+    m.add_class::<Sweep>()?;
     Ok(())
 }
