@@ -4,8 +4,10 @@
 
 For each scenario: N runs through `absbench.run` (load, run, summary dict, pyarrow trace) and N
 runs of the same work inside the extension without touching Python objects (load, run,
-summary), both in the same optimised build. The two are timed alternately, one run at a time, and
-the fastest of each is compared (the least disturbed by other work on the machine); medians too.
+summary), both in the same optimised build. The two are timed alternately, one run at a time, in
+CPU time of the calling thread (`time.thread_time`: user + system, page faults included; the run
+stays on this thread) so that other work on a shared machine does not count, and in wall time;
+the fastest of each and the medians are compared.
 """
 
 import argparse
@@ -17,9 +19,10 @@ from absbench import _native
 
 
 def timed(f):
-    t0 = time.perf_counter()
+    """(CPU time of this thread, wall time) of one call, s."""
+    c0, w0 = time.thread_time(), time.perf_counter()
     f()
-    return time.perf_counter() - t0
+    return time.thread_time() - c0, time.perf_counter() - w0
 
 
 def main():
@@ -27,7 +30,7 @@ def main():
     ap.add_argument("scenarios", nargs="*", default=["scenarios/paper/fig14-dry-wet.toml"])
     ap.add_argument("--repeat", type=int, default=40)
     a = ap.parse_args()
-    print(f"{'scenario':40} {'':>6} {'rows':>7} {'python ms':>10} {'rust ms':>9} {'ratio':>6}")
+    print(f"{'scenario':40} {'':>11} {'rows':>7} {'python ms':>10} {'rust ms':>9} {'ratio':>6}")
     for path in a.scenarios:
         kind, source, label = absbench.scenario_source(path)
         _, trace = absbench.run(path)
@@ -35,10 +38,12 @@ def main():
         py, rs = [], []
         for _ in range(a.repeat):
             py.append(timed(lambda: absbench.run(path)))
-            rs.append(_native.time_rust_runs(kind, source, label, 1))
-        for what, f in (("min", min), ("median", statistics.median)):
-            p, r = f(py), f(rs)
-            print(f"{path:40} {what:>6} {trace.num_rows:7} {p * 1e3:10.2f} {r * 1e3:9.2f} {p / r:6.3f}")
+            rs.append(timed(lambda: _native.time_rust_runs(kind, source, label, 1)))
+        for clock, k in (("cpu", 0), ("wall", 1)):
+            for what, f in (("min", min), ("median", statistics.median)):
+                p, r = f(t[k] for t in py), f(t[k] for t in rs)
+                print(f"{path:40} {clock + ' ' + what:>11} {trace.num_rows:7} "
+                      f"{p * 1e3:10.2f} {r * 1e3:9.2f} {p / r:6.3f}")
 
 
 if __name__ == "__main__":
