@@ -140,3 +140,20 @@ def test_more_than_a_million_runs_is_refused_with_the_count(spec_file, tmp_path)
     assert spec.runs > 10**6
     with pytest.raises(absbench.Error, match=str(spec.runs)):
         spec.run()
+
+
+def test_the_slurm_recipe_shards_resume_and_merge_give_the_sweep_rows(cli, spec_file, expected, tmp_path):
+    """The job-array recipe of python/README.md, with the array tasks run one after the other."""
+    n = 3
+    for i in range(1, n + 1):
+        args = [cli, "sweep", "run", str(spec_file), "--out", str(tmp_path / f"shard-{i}"),
+                "--shard", f"{i}/{n}", "--threads", "1", "--quiet", "--resume"]
+        subprocess.run(args, check=True, capture_output=True)
+    # A requeued task finds its rows written and runs nothing.
+    again = subprocess.run(args, check=True, capture_output=True, text=True)
+    assert "0 runs written" in again.stdout + again.stderr
+    subprocess.run([cli, "sweep", "merge", *[str(tmp_path / f"shard-{i}") for i in range(1, n + 1)],
+                    "--out", str(tmp_path / "all")], check=True, capture_output=True)
+    t = pa.concat_tables([pq.read_table(p) for p in sorted((tmp_path / "all/runs").glob("*.parquet"))])
+    assert sorted(t.to_pylist(), key=lambda r: r["run_index"]) == expected
+    assert absbench.sweep(spec_file).to_pylist() == expected
