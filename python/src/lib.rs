@@ -8,7 +8,8 @@
 
 use std::error::Error as StdError;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 use absbench_sim::metrics::{self, Summary};
 use absbench_sim::sink::trace_channel_names;
@@ -597,7 +598,9 @@ impl Sweep {
     }
 
     /// Runs the sweep (or shard `I/N`) on `threads` threads (default: one per core) and returns
-    /// every row as columns (`columns` order), in run-index order.
+    /// every row as columns (`columns` order), in run-index order. Ctrl-C (`KeyboardInterrupt`)
+    /// stops it within a run's time: the sweep runs on its own threads while this one watches
+    /// for Python's signals.
     #[pyo3(signature = (shard = None, threads = None, confirm_large = false))]
     fn run<'py>(
         &self,
@@ -613,9 +616,41 @@ impl Sweep {
             ..SweepOptions::default()
         };
         absbench_sweep::check_size(&self.spec, &opts).map_err(|e| input_error(&e))?;
+        let stop = AtomicBool::new(false);
+        let opts = SweepOptions {
+            stop: Some(&stop),
+            ..opts
+        };
         let mut sink = VecSink::default();
-        py.detach(|| absbench_sweep::run_sweep(&self.spec, &opts, &mut sink))
-            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(message(&e)))?;
+        let spec = &self.spec;
+        let outcome = std::thread::scope(|scope| {
+            let sink = &mut sink;
+            let worker = scope.spawn(move || absbench_sweep::run_sweep(spec, &opts, sink));
+            let mut interrupted = None;
+            while !worker.is_finished() {
+                py.detach(|| std::thread::sleep(Duration::from_millis(20)));
+                if interrupted.is_none()
+                    && let Err(e) = py.check_signals()
+                {
+                    stop.store(true, Ordering::Relaxed);
+                    interrupted = Some(e);
+                }
+            }
+            let result = py.detach(|| worker.join());
+            (result, interrupted)
+        });
+        match outcome {
+            (_, Some(signal)) => return Err(signal),
+            (Err(_), None) => {
+                return Err(pyo3::exceptions::PyRuntimeError::new_err(
+                    "the sweep's thread panicked",
+                ));
+            }
+            (Ok(Err(e)), None) => {
+                return Err(pyo3::exceptions::PyRuntimeError::new_err(message(&e)));
+            }
+            (Ok(Ok(_)), None) => {}
+        }
         rows_columns(py, absbench_sweep::columns(&self.spec).len(), &sink.rows)
     }
 

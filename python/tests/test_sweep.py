@@ -157,3 +157,22 @@ def test_the_slurm_recipe_shards_resume_and_merge_give_the_sweep_rows(cli, spec_
     t = pa.concat_tables([pq.read_table(p) for p in sorted((tmp_path / "all/runs").glob("*.parquet"))])
     assert sorted(t.to_pylist(), key=lambda r: r["run_index"]) == expected
     assert absbench.sweep(spec_file).to_pylist() == expected
+
+
+def test_ctrl_c_stops_a_sweep_promptly(spec_file, tmp_path):
+    import _thread
+    import threading
+    import time
+
+    big = tmp_path / "long.toml"
+    big.write_text(spec_file.read_text().replace("step = 4.0", "step = 0.01"))  # 3,204 runs
+    spec = absbench.SweepSpec(big)
+    assert spec.runs == 2 * 801 * 2
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    t0 = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        spec.run()
+    elapsed = time.perf_counter() - t0
+    timer.join()
+    assert elapsed < 3.0, elapsed  # the whole sweep takes ≥ 8 s here
