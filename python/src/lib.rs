@@ -118,10 +118,10 @@ thread_local! {
 }
 
 /// Plans, runs and summarises a scenario, as `absbench run` does in memory, recording into this
-/// thread's reused trace (which keeps the rows until the next run); `f` reads the trace and the
-/// summary JSON. A run that fails (a
-/// non-finite value) is a summary with `status = "failed"`, never an error here.
-fn simulate<R>(scenario: &Scenario, f: impl FnOnce(&Trace, String) -> R) -> Result<R, String> {
+/// thread's reused trace (which keeps the rows until the next run); returns the summary JSON. A
+/// run that fails (a non-finite value) is a summary with `status = "failed"`, never an error
+/// here.
+fn simulate(scenario: &Scenario) -> Result<String, String> {
     TRACE.with(|cell| {
         let mut trace = cell.borrow_mut();
         trace.clear();
@@ -135,8 +135,7 @@ fn simulate<R>(scenario: &Scenario, f: impl FnOnce(&Trace, String) -> R) -> Resu
             }
             Err(e) => Some(e),
         };
-        let json = summary_json(scenario, &trace, ended.as_ref())?;
-        Ok(f(&trace, json))
+        summary_json(scenario, &trace, ended.as_ref())
     })
 }
 
@@ -152,8 +151,7 @@ fn simulate_plain(scenario: &Scenario) -> Result<(Trace, String), String> {
 }
 
 /// Columns of `f64` as little-endian bytes, one after the other, written straight into one new
-/// Python `bytes` (one large block rather than one per column: the allocator then recycles it
-/// from run to run instead of mapping fresh pages each time).
+/// Python `bytes` (one allocation for the whole trace; the Python side slices it per column).
 fn columns_bytes<'py>(py: Python<'py>, cols: &[&[f64]]) -> PyResult<Bound<'py, PyBytes>> {
     let len = cols.iter().map(|c| c.len() * 8).sum();
     PyBytes::new_with(py, len, |buf| {
@@ -183,7 +181,7 @@ fn run<'py>(
     let trace_wanted = trace;
     let scenario = load_scenario(kind, source, label)?;
     // The run without the GIL; the copy into Python bytes with it.
-    let run_done = py.detach(|| simulate(&scenario, |_, json| json));
+    let run_done = py.detach(|| simulate(&scenario));
     let json = run_done.map_err(pyo3::exceptions::PyRuntimeError::new_err)?;
     TRACE.with(|cell| {
         let trace = cell.borrow();
