@@ -85,8 +85,8 @@ def run(scenario: Scenario, *, path=None, trace: bool = True) -> Tuple[dict, "pa
     Raises :class:`Error` for a scenario that cannot be read or is invalid.
     """
     kind, source, label = scenario_source(scenario, path)
-    summary_json, names, data, rows = _native.run(kind, source, label, trace)
-    return json.loads(summary_json), (_table(names, data, rows) if trace else None)
+    summary_json, names, columns, rows = _native.run(kind, source, label, trace)
+    return json.loads(summary_json), (_table(names, columns, rows) if trace else None)
 
 
 def trace_columns() -> list:
@@ -128,8 +128,8 @@ class Fis:
             )
         batch = a.shape[:-1]
         rows = int(np.prod(batch, dtype=np.int64))
-        data = np.ascontiguousarray(a, dtype="<f8").tobytes()
-        out = np.frombuffer(self._fis.eval_bytes(data, rows), dtype="<f8")
+        data = np.ascontiguousarray(a, dtype=np.float64).tobytes()
+        out = np.frombuffer(self._fis.eval_bytes(data, rows), dtype=np.float64)
         return out.reshape(batch + (len(self._fis.outputs),))
 
     def __call__(self, x) -> np.ndarray:

@@ -1,6 +1,6 @@
 //! The native part of the `absbench` Python package: runs scenarios and evaluates fuzzy systems
 //! without going through files. The Python layer (`absbench/__init__.py`) turns what these
-//! functions return (JSON text, little-endian `f64` column bytes) into dicts, pyarrow tables and
+//! functions return (JSON text, native-endian `f64` column bytes) into dicts, pyarrow tables and
 //! NumPy arrays.
 //!
 //! Errors of bad input raise `absbench.Error` (a `ValueError`) whose message is the one the CLI
@@ -150,14 +150,21 @@ fn simulate_plain(scenario: &Scenario) -> Result<(Trace, String), String> {
     Ok((trace, json))
 }
 
-/// Columns of `f64` as little-endian bytes, one after the other, written straight into one new
-/// Python `bytes` (one allocation for the whole trace; the Python side slices it per column).
+/// A column of `f64` as a new Python `bytes` in native byte order (Arrow's and NumPy's `float64`):
+/// one `memcpy` into memory Python owns.
+fn column_bytes<'py>(py: Python<'py>, col: &[f64]) -> Bound<'py, PyBytes> {
+    PyBytes::new(py, bytemuck::cast_slice(col))
+}
+
+/// Columns of `f64` one after the other in one new Python `bytes`, native byte order.
 fn columns_bytes<'py>(py: Python<'py>, cols: &[&[f64]]) -> PyResult<Bound<'py, PyBytes>> {
     let len = cols.iter().map(|c| c.len() * 8).sum();
     PyBytes::new_with(py, len, |buf| {
-        let mut chunks = buf.chunks_exact_mut(8);
-        for (chunk, v) in chunks.by_ref().zip(cols.iter().flat_map(|c| c.iter())) {
-            chunk.copy_from_slice(&v.to_le_bytes());
+        let mut at = 0;
+        for c in cols {
+            let src: &[u8] = bytemuck::cast_slice(c);
+            buf[at..at + src.len()].copy_from_slice(src);
+            at += src.len();
         }
         Ok(())
     })
@@ -166,9 +173,8 @@ fn columns_bytes<'py>(py: Python<'py>, cols: &[&[f64]]) -> PyResult<Bound<'py, P
 /// What `run` hands to Python: summary JSON, column names, the columns' bytes, row count.
 type RunResult<'py> = (String, Vec<&'static str>, Bound<'py, PyBytes>, usize);
 
-/// Runs a scenario. Returns `(summary_json, names, data, rows)`: `data` holds the columns one
-/// after the other, each `rows` little-endian `f64` values.
-/// Without `trace`, `data` is empty (the rows are not copied).
+/// Runs a scenario. Returns `(summary_json, names, columns, rows)`: each column is `rows`
+/// native-endian `f64` values. Without `trace`, `columns` is empty (the rows are not copied).
 #[pyfunction]
 #[pyo3(signature = (kind, source, label, trace = true))]
 fn run<'py>(
@@ -341,15 +347,15 @@ impl Fis {
             let mut out = vec![0.0; rows * n_out];
             for (row, dst) in data.chunks_exact(n_in * 8).zip(out.chunks_exact_mut(n_out)) {
                 for (x, b) in inputs.iter_mut().zip(row.chunks_exact(8)) {
-                    let mut le = [0u8; 8];
-                    le.copy_from_slice(b);
-                    *x = f64::from_le_bytes(le);
+                    let mut ne = [0u8; 8];
+                    ne.copy_from_slice(b);
+                    *x = f64::from_ne_bytes(ne);
                 }
                 self.fis.eval_into(&inputs, &mut scratch, dst);
             }
             out
         });
-        columns_bytes(py, &[&out])
+        Ok(column_bytes(py, &out))
     }
 
     fn __repr__(&self) -> String {
