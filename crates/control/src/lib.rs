@@ -98,6 +98,9 @@ pub enum ControllerKind {
     Bosch,
     /// `oracle`: [`baseline::Oracle`].
     Oracle,
+    /// `fuzzy-tuned`: the paper's controller ([`PaperFuzzy`]) with the tuned `.fis` files
+    /// ([`shipped::TUNED_ROAD_TYPE_FIS`], [`shipped::TUNED_PRESSURE_FIS`]) as its defaults.
+    FuzzyTuned,
 }
 
 impl ControllerKind {
@@ -111,10 +114,24 @@ impl ControllerKind {
         Self::Oracle,
     ];
 
-    /// Parses a kind name: `none`, `paper-fuzzy`, `bang-bang`, `pi`, `bosch`, `oracle`.
+    /// Every kind, the tuned paper controller last: [`ControllerKind::ALL`] plus
+    /// [`ControllerKind::FuzzyTuned`]. (`ALL` is the set the reports compare; the tuned kind is
+    /// asked for by name.)
+    pub const ALL_WITH_TUNED: [ControllerKind; 7] = [
+        Self::None,
+        Self::PaperFuzzy,
+        Self::BangBang,
+        Self::Pi,
+        Self::Bosch,
+        Self::Oracle,
+        Self::FuzzyTuned,
+    ];
+
+    /// Parses a kind name: `none`, `paper-fuzzy`, `bang-bang`, `pi`, `bosch`, `oracle`,
+    /// `fuzzy-tuned`.
     #[must_use]
     pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|k| k.name() == name)
+        Self::ALL_WITH_TUNED.into_iter().find(|k| k.name() == name)
     }
 
     /// The kind's name, as on the command line and in [`Controller::name`].
@@ -127,6 +144,7 @@ impl ControllerKind {
             Self::Pi => "pi",
             Self::Bosch => "bosch",
             Self::Oracle => "oracle",
+            Self::FuzzyTuned => "fuzzy-tuned",
         }
     }
 }
@@ -152,6 +170,9 @@ pub enum ControllerConfig {
     Bosch(BoschParams),
     /// `oracle`.
     Oracle(OracleParams),
+    /// `fuzzy-tuned`: the paper controller's parameters; `road_fis` / `pressure_fis` = `None`
+    /// means the tuned shipped files.
+    FuzzyTuned(PaperFuzzyParams),
 }
 
 impl ControllerConfig {
@@ -165,6 +186,7 @@ impl ControllerConfig {
             ControllerKind::Pi => Self::Pi(PiParams::default()),
             ControllerKind::Bosch => Self::Bosch(BoschParams::default()),
             ControllerKind::Oracle => Self::Oracle(OracleParams::default()),
+            ControllerKind::FuzzyTuned => Self::FuzzyTuned(PaperFuzzyParams::default()),
         }
     }
 
@@ -178,6 +200,7 @@ impl ControllerConfig {
             Self::Pi(_) => ControllerKind::Pi,
             Self::Bosch(_) => ControllerKind::Bosch,
             Self::Oracle(_) => ControllerKind::Oracle,
+            Self::FuzzyTuned(_) => ControllerKind::FuzzyTuned,
         }
     }
 
@@ -191,6 +214,7 @@ impl ControllerConfig {
             Self::Pi(p) => &p.model,
             Self::Bosch(p) => &p.model,
             Self::Oracle(p) => &p.model,
+            Self::FuzzyTuned(p) => &p.model,
         }
     }
 
@@ -204,6 +228,7 @@ impl ControllerConfig {
             Self::Pi(p) => (&mut p.model, &mut p.sample_time_s),
             Self::Bosch(p) => (&mut p.model, &mut p.sample_time_s),
             Self::Oracle(p) => (&mut p.model, &mut p.sample_time_s),
+            Self::FuzzyTuned(p) => (&mut p.model, &mut p.sample_time_s),
         };
         *m = model;
         *st = sample_time_s;
@@ -225,6 +250,7 @@ impl ControllerConfig {
             Self::Pi(p) => p.sample_time_s,
             Self::Bosch(p) => p.sample_time_s,
             Self::Oracle(p) => p.sample_time_s,
+            Self::FuzzyTuned(p) => p.sample_time_s,
         }
     }
 
@@ -232,7 +258,7 @@ impl ControllerConfig {
     #[must_use]
     pub fn estimator(&self) -> Option<&ObserverParams> {
         match self {
-            Self::PaperFuzzy(p) => Some(&p.estimator),
+            Self::PaperFuzzy(p) | Self::FuzzyTuned(p) => Some(&p.estimator),
             Self::BangBang(p) => Some(&p.estimator),
             Self::Pi(p) => Some(&p.estimator),
             Self::Bosch(p) => Some(&p.estimator),
@@ -243,7 +269,7 @@ impl ControllerConfig {
     /// The estimator settings, mutable (see [`ControllerConfig::estimator`]).
     pub fn estimator_mut(&mut self) -> Option<&mut ObserverParams> {
         match self {
-            Self::PaperFuzzy(p) => Some(&mut p.estimator),
+            Self::PaperFuzzy(p) | Self::FuzzyTuned(p) => Some(&mut p.estimator),
             Self::BangBang(p) => Some(&mut p.estimator),
             Self::Pi(p) => Some(&mut p.estimator),
             Self::Bosch(p) => Some(&mut p.estimator),
@@ -262,6 +288,7 @@ impl ControllerConfig {
             Self::Pi(p) => p.cutout_speed_mps,
             Self::Bosch(p) => p.cutout_speed_mps,
             Self::Oracle(p) => p.cutout_speed_mps,
+            Self::FuzzyTuned(p) => p.cutout_speed_mps,
         }
     }
 
@@ -278,6 +305,7 @@ impl ControllerConfig {
             Self::Pi(p) => p.validate(),
             Self::Bosch(p) => p.validate(),
             Self::Oracle(p) => p.validate(),
+            Self::FuzzyTuned(p) => p.validate(),
         }
     }
 }
@@ -319,7 +347,8 @@ impl ControllerPlan {
     pub fn new(config: ControllerConfig) -> Result<Self, ControlError> {
         config.validate()?;
         let paper_systems = match &config {
-            ControllerConfig::PaperFuzzy(p) => Some(paper::load_systems(p)?),
+            ControllerConfig::PaperFuzzy(p) => Some(paper::load_systems(p, false)?),
+            ControllerConfig::FuzzyTuned(p) => Some(paper::load_systems(p, true)?),
             _ => None,
         };
         Ok(Self {
@@ -352,10 +381,15 @@ impl ControllerPlan {
                 p.validate()?;
                 Box::new(PassThrough::with_params(p))
             }
-            (ControllerConfig::PaperFuzzy(p), Some((road, pressure))) => {
-                Box::new(PaperFuzzy::from_loaded(p, road, pressure)?)
-            }
+            (
+                ControllerConfig::PaperFuzzy(p) | ControllerConfig::FuzzyTuned(p),
+                Some((road, pressure)),
+            ) => Box::new(PaperFuzzy::from_loaded(p, road, pressure)?),
             (ControllerConfig::PaperFuzzy(p), None) => Box::new(PaperFuzzy::new(p)?),
+            (ControllerConfig::FuzzyTuned(p), None) => {
+                let (road, pressure) = paper::load_systems(p, true)?;
+                Box::new(PaperFuzzy::from_loaded(p, &road, &pressure)?)
+            }
             (ControllerConfig::BangBang(p), _) => Box::new(BangBang::new(p)?),
             (ControllerConfig::Pi(p), _) => Box::new(Pi::new(p)?),
             (ControllerConfig::Bosch(p), _) => Box::new(Bosch::new(p)?),
@@ -390,8 +424,21 @@ mod tests {
     }
 
     #[test]
+    fn tuned_kind_by_name() {
+        assert_eq!(
+            ControllerKind::from_name("fuzzy-tuned"),
+            Some(ControllerKind::FuzzyTuned)
+        );
+        assert_eq!(
+            ControllerConfig::default_for(ControllerKind::FuzzyTuned).kind(),
+            ControllerKind::FuzzyTuned
+        );
+        assert!(!ControllerKind::ALL.contains(&ControllerKind::FuzzyTuned));
+    }
+
+    #[test]
     fn defaults_validate() {
-        for k in ControllerKind::ALL {
+        for k in ControllerKind::ALL_WITH_TUNED {
             ControllerConfig::default_for(k).validate().unwrap();
         }
     }

@@ -187,10 +187,18 @@ impl PaperFuzzyParams {
 
 /// Loads the road-type and pressure systems `params` names (the user's files or the shipped ones),
 /// each once, and checks that each fits its block.
+///
+/// `tuned`: the defaults are the tuned files (`fuzzy-tuned`) instead of the paper's; the slope
+/// variant has no tuned road-type file and keeps the paper's.
 pub(crate) fn load_systems(
     params: &PaperFuzzyParams,
+    tuned: bool,
 ) -> Result<(LoadedFis, LoadedFis), ControlError> {
     let (road_text, road_name) = match params.road_input {
+        RoadInput::Slip if tuned => (
+            shipped::TUNED_ROAD_TYPE_FIS,
+            shipped::TUNED_ROAD_TYPE_FIS_NAME,
+        ),
         RoadInput::Slip => (shipped::ROAD_TYPE_FIS, shipped::ROAD_TYPE_FIS_NAME),
         RoadInput::Slope => (
             shipped::ROAD_TYPE_SLOPE_FIS,
@@ -214,11 +222,15 @@ pub(crate) fn load_systems(
         }
     };
     let road = load(params.road_fis.as_deref(), road_text, road_name)?;
-    let pressure = load(
-        params.pressure_fis.as_deref(),
-        shipped::PRESSURE_FIS,
-        shipped::PRESSURE_FIS_NAME,
-    )?;
+    let (pressure_text, pressure_name) = if tuned {
+        (
+            shipped::TUNED_PRESSURE_FIS,
+            shipped::TUNED_PRESSURE_FIS_NAME,
+        )
+    } else {
+        (shipped::PRESSURE_FIS, shipped::PRESSURE_FIS_NAME)
+    };
+    let pressure = load(params.pressure_fis.as_deref(), pressure_text, pressure_name)?;
     // The shape (and role) checks, once, here.
     FuzzyBlock::new(
         (*road.fis).clone(),

@@ -27,3 +27,17 @@ pub const ROAD_TYPE_FIS_NAME: &str = "road_type.fis";
 pub const ROAD_TYPE_SLOPE_FIS_NAME: &str = "road_type_slope.fis";
 /// See [`ROAD_TYPE_FIS_NAME`].
 pub const PRESSURE_FIS_NAME: &str = "pressure.fis";
+
+/// Road-type block of `fuzzy-tuned`: the paper's structure (same inputs, terms and rules as
+/// [`ROAD_TYPE_FIS`]) with membership functions tuned by `absbench tune`
+/// (`scenarios/tune/paper-fuzzy.toml`).
+pub const TUNED_ROAD_TYPE_FIS: &str = include_str!("../fis/road_type_tuned.fis");
+
+/// Pressure block of `fuzzy-tuned`: the structure of [`PRESSURE_FIS`] with tuned membership
+/// functions.
+pub const TUNED_PRESSURE_FIS: &str = include_str!("../fis/pressure_tuned.fis");
+
+/// See [`ROAD_TYPE_FIS_NAME`].
+pub const TUNED_ROAD_TYPE_FIS_NAME: &str = "road_type_tuned.fis";
+/// See [`ROAD_TYPE_FIS_NAME`].
+pub const TUNED_PRESSURE_FIS_NAME: &str = "pressure_tuned.fis";

@@ -83,6 +83,7 @@ pub fn controller_keys(kind: ControllerKind) -> Vec<String> {
         ControllerConfig::Pi(p) => toml::Value::try_from(p),
         ControllerConfig::Bosch(p) => toml::Value::try_from(p),
         ControllerConfig::Oracle(p) => toml::Value::try_from(p),
+        ControllerConfig::FuzzyTuned(p) => toml::Value::try_from(p),
     };
     let mut keys = vec!["kind".to_owned()];
     if let Ok(toml::Value::Table(t)) = value {
@@ -96,7 +97,10 @@ pub fn controller_keys(kind: ControllerKind) -> Vec<String> {
         }
     }
     // Optional fields are not serialized when unset.
-    if kind == ControllerKind::PaperFuzzy {
+    if matches!(
+        kind,
+        ControllerKind::PaperFuzzy | ControllerKind::FuzzyTuned
+    ) {
         keys.push("road_fis".to_owned());
         keys.push("pressure_fis".to_owned());
     }
@@ -204,7 +208,7 @@ pub(crate) fn config(
         e.wheel_notches = ctx.wheel_notches;
     }
     config.set_bench(ctx.model, ctx.control_period_s);
-    if let ControllerConfig::PaperFuzzy(x) = &mut config {
+    if let ControllerConfig::PaperFuzzy(x) | ControllerConfig::FuzzyTuned(x) = &mut config {
         x.road_fis = x.road_fis.take().map(|f| ctx.base_dir.join(f));
         x.pressure_fis = x.pressure_fis.take().map(|f| ctx.base_dir.join(f));
     }
@@ -229,7 +233,10 @@ fn read_kind(p: &mut Problems<'_>, table: &Sp<Table>) -> Option<ControllerKind> 
     match ControllerKind::from_name(name) {
         Some(k) => Some(k),
         None => {
-            let names: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+            let names: Vec<&str> = ControllerKind::ALL_WITH_TUNED
+                .iter()
+                .map(|k| k.name())
+                .collect();
             p.at(
                 sp(v),
                 format!(
@@ -257,6 +264,7 @@ fn config_of(
         ControllerKind::Pi => ControllerConfig::Pi(v.try_into::<PiParams>()?),
         ControllerKind::Bosch => ControllerConfig::Bosch(v.try_into::<BoschParams>()?),
         ControllerKind::Oracle => ControllerConfig::Oracle(v.try_into::<OracleParams>()?),
+        ControllerKind::FuzzyTuned => ControllerConfig::FuzzyTuned(v.try_into()?),
     })
 }
 
@@ -356,7 +364,7 @@ fn plan(
     ctx: &BenchContext<'_>,
 ) -> Option<ControllerPlan> {
     let road_path = match &config {
-        ControllerConfig::PaperFuzzy(x) => x.road_fis.clone(),
+        ControllerConfig::PaperFuzzy(x) | ControllerConfig::FuzzyTuned(x) => x.road_fis.clone(),
         _ => None,
     };
     match ControllerPlan::new(config) {
