@@ -16,6 +16,7 @@ mod output;
 #[allow(dead_code)]
 mod signals;
 mod sim_cmd;
+mod tune_cmd;
 mod virtual_bench_cmd;
 
 /// A virtual tire test bench for ABS control (Cabrera et al., IEEE TVT 2005).
@@ -36,6 +37,8 @@ enum Command {
     Sim(sim_cmd::SimCommand),
     /// Serves a scenario's bench (surfaces, bench parameters, sensors) over UDP for `rig`.
     VirtualBench(virtual_bench_cmd::VirtualBenchArgs),
+    /// Tunes the paper controller's membership functions (CMA-ES) on a training set of scenarios.
+    Tune(tune_cmd::TuneArgs),
 }
 
 /// Exit code for bad input (and any other error).
@@ -70,5 +73,6 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Fis(cmd) => fis_cmd::run(cmd),
         Command::Sim(cmd) => sim_cmd::run(cmd),
         Command::VirtualBench(a) => virtual_bench_cmd::run(&a),
+        Command::Tune(a) => tune_cmd::run(&a),
     }
 }
