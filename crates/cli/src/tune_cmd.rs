@@ -81,7 +81,10 @@ pub fn run(a: &TuneArgs) -> anyhow::Result<ExitCode> {
     let pressure_text = checked_text(&result.pressure, PRESSURE_FILE)?;
     dir.write_atomic(Path::new(ROAD_FILE), road_text.as_bytes())?;
     dir.write_atomic(Path::new(PRESSURE_FILE), pressure_text.as_bytes())?;
-    dir.write_atomic(Path::new("convergence.csv"), convergence_csv(&result).as_bytes())?;
+    dir.write_atomic(
+        Path::new("convergence.csv"),
+        convergence_csv(&result).as_bytes(),
+    )?;
     let stem = dir.render_stem("convergence");
     plot::convergence(&stem, &spec.name, &result)?;
     for ext in ["png", "svg"] {
@@ -120,7 +123,8 @@ pub fn run(a: &TuneArgs) -> anyhow::Result<ExitCode> {
 /// The `.fis` text of `fis`, checked to read back to the same system.
 fn checked_text(fis: &Fis, name: &str) -> anyhow::Result<String> {
     let text = fis.to_fis_string();
-    let back = Fis::parse(&text).with_context(|| format!("{name}: the written text does not read back"))?;
+    let back = Fis::parse(&text)
+        .with_context(|| format!("{name}: the written text does not read back"))?;
     if back.parts() != fis.parts() {
         bail!("{name}: the written text reads back to a different system");
     }
@@ -144,7 +148,11 @@ fn convergence_csv(r: &TuneResult) -> String {
 }
 
 fn ryu_f(v: f64) -> String {
-    if v.is_finite() { format!("{v}") } else { String::new() }
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        String::new()
+    }
 }
 
 fn write_status(

@@ -145,13 +145,25 @@ mod tests {
             failed_run: 0.0,
         };
         assert_eq!(run_cost(&m, Some(40.0), &zero), 0.0);
-        let eps = Weights { epsilon: 1.0, ..zero };
+        let eps = Weights {
+            epsilon: 1.0,
+            ..zero
+        };
         assert_eq!(run_cost(&m, Some(40.0), &eps), -0.5);
-        let lock = Weights { lock_time_per_s: 3.0, ..zero };
+        let lock = Weights {
+            lock_time_per_s: 3.0,
+            ..zero
+        };
         assert_eq!(run_cost(&m, Some(40.0), &lock), 3.0);
-        let stop = Weights { stopping_excess: 2.0, ..zero };
+        let stop = Weights {
+            stopping_excess: 2.0,
+            ..zero
+        };
         assert_eq!(run_cost(&m, Some(40.0), &stop), 1.0);
-        let cyc = Weights { pressure_cycles: 0.25, ..zero };
+        let cyc = Weights {
+            pressure_cycles: 0.25,
+            ..zero
+        };
         assert_eq!(run_cost(&m, Some(40.0), &cyc), 1.0);
     }
 }

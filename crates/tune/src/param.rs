@@ -175,16 +175,15 @@ impl Parameterisation {
         self.slots
             .iter()
             .map(|s| {
-                let mut y: Vec<f64> = s
-                    .x0
-                    .iter()
-                    .enumerate()
-                    .map(|(i, &x0)| {
-                        let ui = u.get(s.offset + i).copied().unwrap_or(0.0);
-                        let ui = if ui.is_finite() { ui } else { 0.0 };
-                        (x0 + self.spread * (s.hi - s.lo) * ui).clamp(s.lo, s.hi)
-                    })
-                    .collect();
+                let mut y: Vec<f64> =
+                    s.x0.iter()
+                        .enumerate()
+                        .map(|(i, &x0)| {
+                            let ui = u.get(s.offset + i).copied().unwrap_or(0.0);
+                            let ui = if ui.is_finite() { ui } else { 0.0 };
+                            (x0 + self.spread * (s.hi - s.lo) * ui).clamp(s.lo, s.hi)
+                        })
+                        .collect();
                 y.sort_by(f64::total_cmp);
                 (s.var, s.term, y)
             })

@@ -21,7 +21,11 @@ pub struct Case {
     pub oracle: RunMetrics,
 }
 
-fn metrics_of(scenario: &Scenario, plan: &RunPlan, controller: Option<Box<dyn absbench_core::Controller>>) -> RunMetrics {
+fn metrics_of(
+    scenario: &Scenario,
+    plan: &RunPlan,
+    controller: Option<Box<dyn absbench_core::Controller>>,
+) -> RunMetrics {
     let runner = match controller {
         Some(c) => Runner::with_controller(plan, c),
         None => Runner::new(plan),
@@ -166,7 +170,12 @@ fn mean_eps(ms: &[&RunMetrics]) -> f64 {
 
 /// Reports `tuned` against the paper's systems on `cases`.
 #[must_use]
-pub fn report_set(cases: &[Case], paper: (&Fis, &Fis), tuned: (&Fis, &Fis), w: &Weights) -> SetReport {
+pub fn report_set(
+    cases: &[Case],
+    paper: (&Fis, &Fis),
+    tuned: (&Fis, &Fis),
+    w: &Weights,
+) -> SetReport {
     let rows: Vec<CaseReport> = cases
         .par_iter()
         .map(|c| {
@@ -303,9 +312,7 @@ pub fn tune(
         Some(i) if i.value < start_cost => (i.point.as_slice().to_vec(), i.value),
         _ => (vec![0.0; space.dim()], start_cost),
     };
-    let (road, pressure) = space
-        .decode(&best_point)
-        .map_err(TuneError::Optimiser)?;
+    let (road, pressure) = space.decode(&best_point).map_err(TuneError::Optimiser)?;
     let train_report = report_set(&train, (road0, pressure0), (&road, &pressure), &w);
     let test_report = report_set(&test, (road0, pressure0), (&road, &pressure), &w);
     Ok(TuneResult {

@@ -190,11 +190,20 @@ impl TuneSpec {
         });
         let seed = match &raw.seed {
             None => 0,
-            Some(s) => u64::try_from(*s.get_ref())
-                .map_err(|_| cx.err(Some(s.span()), format!("`seed` = {} must be ≥ 0", s.get_ref())))?,
+            Some(s) => u64::try_from(*s.get_ref()).map_err(|_| {
+                cx.err(
+                    Some(s.span()),
+                    format!("`seed` = {} must be ≥ 0", s.get_ref()),
+                )
+            })?,
         };
         let (road, pressure) = (
-            load_fis(&cx, raw.road_fis.as_ref(), "road_fis", shipped::ROAD_TYPE_FIS)?,
+            load_fis(
+                &cx,
+                raw.road_fis.as_ref(),
+                "road_fis",
+                shipped::ROAD_TYPE_FIS,
+            )?,
             load_fis(
                 &cx,
                 raw.pressure_fis.as_ref(),
@@ -218,7 +227,10 @@ impl TuneSpec {
             }
             Some(list) => {
                 if list.get_ref().is_empty() {
-                    return Err(cx.err(Some(list.span()), "`tune` is empty: name at least one variable"));
+                    return Err(cx.err(
+                        Some(list.span()),
+                        "`tune` is empty: name at least one variable",
+                    ));
                 }
                 for n in list.get_ref() {
                     let Some(v) = find_var(&road, &pressure, n.get_ref()) else {
@@ -249,7 +261,9 @@ impl TuneSpec {
                 if !(v.is_finite() && v > 0.0 && v <= 1.0) {
                     return Err(cx.err(
                         Some(s.span()),
-                        format!("`spread` = {v} must be in (0, 1] (a fraction of each variable's range)"),
+                        format!(
+                            "`spread` = {v} must be in (0, 1] (a fraction of each variable's range)"
+                        ),
                     ));
                 }
                 v
@@ -304,9 +318,8 @@ fn load_fis(
         None => Fis::parse(shipped_text).map_err(|e| cx.err(None, format!("shipped {key}: {e}"))),
         Some(p) => {
             let file = cx.base_dir().join(p.get_ref());
-            Fis::from_path(&file).map_err(|e| {
-                cx.err(Some(p.span()), format!("`{key}` {}: {e}", file.display()))
-            })
+            Fis::from_path(&file)
+                .map_err(|e| cx.err(Some(p.span()), format!("`{key}` {}: {e}", file.display())))
         }
     }
 }
@@ -323,12 +336,18 @@ fn read_set(
         ));
     };
     if list.get_ref().is_empty() {
-        return Err(cx.err(Some(list.span()), format!("`{key}` is empty: give at least one scenario")));
+        return Err(cx.err(
+            Some(list.span()),
+            format!("`{key}` is empty: give at least one scenario"),
+        ));
     }
     if list.get_ref().len() > MAX_SET {
         return Err(cx.err(
             Some(list.span()),
-            format!("`{key}` has {} scenarios, more than {MAX_SET}", list.get_ref().len()),
+            format!(
+                "`{key}` has {} scenarios, more than {MAX_SET}",
+                list.get_ref().len()
+            ),
         ));
     }
     let mut out = Vec::new();

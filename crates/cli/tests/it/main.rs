@@ -5,5 +5,6 @@ mod output;
 mod robust;
 mod signals;
 mod sim;
+mod tune;
 mod util;
 mod virtual_bench;
