@@ -153,7 +153,10 @@ fn warn(text: &str) {
 
 fn parse_kind(name: &str) -> anyhow::Result<ControllerKind> {
     ControllerKind::from_name(name.trim()).ok_or_else(|| {
-        let names: Vec<&str> = ControllerKind::ALL_WITH_TUNED.iter().map(|k| k.name()).collect();
+        let names: Vec<&str> = ControllerKind::ALL_WITH_TUNED
+            .iter()
+            .map(|k| k.name())
+            .collect();
         anyhow::anyhow!(
             "unknown controller `{name}` (expected one of {})",
             names.join(", ")

@@ -114,7 +114,7 @@ fn shipped_spec_reads() {
     // The shipped spec and all its scenarios read (the full run is the README's command).
     let spec = repo_root().join("scenarios/tune/paper-fuzzy.toml");
     let s = absbench_tune::TuneSpec::from_path(&spec).unwrap();
-    assert_eq!(s.train.len(), 8);
+    assert_eq!(s.train.len(), 9);
     assert_eq!(s.test.len(), 6);
 }
 
