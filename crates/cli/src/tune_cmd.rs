@@ -5,6 +5,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 use absbench_fuzzy::Fis;
@@ -14,6 +15,7 @@ use clap::Args;
 use serde_json::json;
 
 use crate::output::OutputDir;
+use crate::signals;
 
 mod plot;
 
@@ -57,7 +59,9 @@ pub fn run(a: &TuneArgs) -> anyhow::Result<ExitCode> {
         }
         spec.optimiser.generations = g;
     }
+    signals::install()?;
     let dir = OutputDir::prepare(&a.out, "tune", a.force)?;
+    dir.clear_owned()?;
     write_status(&dir, &spec, "running", None, None)?;
     let started = Instant::now();
     let quiet = a.quiet;
@@ -68,6 +72,7 @@ pub fn run(a: &TuneArgs) -> anyhow::Result<ExitCode> {
                 g.generation, g.evaluations, g.best, g.best_so_far, g.sigma
             );
         }
+        !signals::stop_flag().load(Ordering::SeqCst)
     });
     let result = match result {
         Ok(r) => r,
@@ -97,6 +102,23 @@ pub fn run(a: &TuneArgs) -> anyhow::Result<ExitCode> {
         Path::new("report.md"),
         report_md(&spec, &result, wall_s).as_bytes(),
     )?;
+    let interrupted = signals::exit_code();
+    if let Some(code) = interrupted {
+        let reason = format!(
+            "stopped by {} after generation {}: the files hold the best systems so far",
+            if code == 130 { "SIGINT" } else { "SIGTERM" },
+            result.history.len()
+        );
+        write_status(
+            &dir,
+            &spec,
+            "interrupted",
+            Some(&reason),
+            Some((&result, wall_s)),
+        )?;
+        eprintln!("interrupted: {reason}; written to {}", dir.path().display());
+        return Ok(ExitCode::from(code));
+    }
     write_status(&dir, &spec, "completed", None, Some((&result, wall_s)))?;
     println!(
         "train: cost {:+.4} → {:+.4}, mean ε {:.4} → {:.4} (oracle {:.4})",
@@ -172,6 +194,8 @@ fn write_status(
     });
     if let Some(reason) = reason {
         v["reason"] = json!(reason);
+        // For a tuning run, `at_s` is the wall-clock time since the optimisation started.
+        v["at_s"] = json!(result.map_or(0.0, |(_, w)| w));
     }
     if let Some((r, wall_s)) = result {
         v["dimension"] = json!(r.dim);

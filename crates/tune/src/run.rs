@@ -233,7 +233,8 @@ pub struct TuneResult {
     pub population: usize,
 }
 
-/// Tunes the systems of `spec` (module docs); `progress` is called after each generation.
+/// Tunes the systems of `spec` (module docs); `progress` is called after each generation and
+/// returns whether to go on (`false` stops after that generation, with the best so far).
 ///
 /// # Errors
 ///
@@ -241,7 +242,7 @@ pub struct TuneResult {
 /// [`TuneError::Scenario`]-like messages when a scenario cannot be planned.
 pub fn tune(
     spec: &TuneSpec,
-    progress: &mut dyn FnMut(&Generation),
+    progress: &mut dyn FnMut(&Generation) -> bool,
 ) -> Result<TuneResult, TuneError> {
     let space = Parameterisation::new(
         spec.road.clone(),
@@ -302,10 +303,13 @@ pub fn tune(
             best_so_far,
             sigma: cma.sigma(),
         };
-        progress(&g);
+        let go_on = progress(&g);
         history.push(g);
         if let Some(data) = done {
             break format!("{:?}", data.reasons);
+        }
+        if !go_on {
+            break "stopped by the caller".to_owned();
         }
     };
     let (best_point, best_cost) = match cma.overall_best_individual() {

@@ -211,8 +211,8 @@ fn tiny_spec(seed: u64) -> TuneSpec {
 
 #[test]
 fn same_seed_same_result() {
-    let a = tune(&tiny_spec(11), &mut |_| {}).unwrap();
-    let b = tune(&tiny_spec(11), &mut |_| {}).unwrap();
+    let a = tune(&tiny_spec(11), &mut |_| true).unwrap();
+    let b = tune(&tiny_spec(11), &mut |_| true).unwrap();
     assert_eq!(a.history, b.history);
     assert_eq!(a.best_point, b.best_point);
     assert_eq!(a.road.to_fis_string(), b.road.to_fis_string());
@@ -222,8 +222,13 @@ fn same_seed_same_result() {
     // The result is never worse than the start on the training set.
     assert!(a.best_cost <= a.start_cost);
     assert!((a.train.tuned_cost - a.best_cost).abs() < 1e-12);
-    let c = tune(&tiny_spec(12), &mut |_| {}).unwrap();
+    let c = tune(&tiny_spec(12), &mut |_| true).unwrap();
     assert_ne!(a.history, c.history, "another seed draws other candidates");
+    // A caller can stop after any generation and still gets the best so far.
+    let d = tune(&tiny_spec(11), &mut |_| false).unwrap();
+    assert_eq!(d.history.len(), 1);
+    assert_eq!(d.history[0], a.history[0]);
+    assert_eq!(d.termination, "stopped by the caller");
 }
 
 #[test]

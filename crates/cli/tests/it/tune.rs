@@ -133,3 +133,51 @@ fn fuzzy_tuned_kind_runs() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["controller"], "fuzzy-tuned");
 }
+
+#[test]
+fn sigint_stops_after_the_generation_and_writes_the_best_so_far() {
+    let d = tempfile::tempdir().unwrap();
+    write(d.path(), "short.toml", SHORT);
+    let spec = write(
+        d.path(),
+        "spec.toml",
+        "train = [\"short.toml\"]\ntest = [\"short.toml\"]\ntune = [\"road.road\"]\n\
+         [optimiser]\ngenerations = 10000\npopulation = 4\n",
+    );
+    let out = d.path().join("out");
+    let mut child = absbench()
+        .arg("tune")
+        .arg(&spec)
+        .arg("--out")
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait until the run has started (summary.json says `running`).
+    let started = std::time::Instant::now();
+    while !out.join("summary.json").is_file() {
+        assert!(started.elapsed().as_secs() < 60, "tune never started");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let kill = std::process::Command::new("kill")
+        .arg("-INT")
+        .arg(child.id().to_string())
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "interrupted");
+    assert!(
+        summary["reason"].as_str().unwrap().contains("SIGINT"),
+        "{summary}"
+    );
+    assert!(summary["at_s"].as_f64().unwrap() > 0.0);
+    let n = summary["generations_run"].as_u64().unwrap();
+    assert!((1..10000).contains(&n), "{n}");
+    absbench_fuzzy::Fis::from_path(&out.join("road_type_tuned.fis")).unwrap();
+}
