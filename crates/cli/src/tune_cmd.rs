@@ -190,6 +190,7 @@ fn write_status(
         "name": spec.name,
         "seed": spec.seed,
         "tuned_variables": spec.var_names,
+        "tuned_rules": spec.rules.iter().map(|s| s.name()).collect::<Vec<_>>(),
         "generations": spec.optimiser.generations,
     });
     if let Some(reason) = reason {
@@ -259,9 +260,21 @@ fn set_table(s: &mut String, title: &str, set: &SetReport) {
 fn report_md(spec: &TuneSpec, r: &TuneResult, wall_s: f64) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# Tuning report: {}\n", spec.name);
+    let rules = if spec.rules.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " and the rule consequents of {}",
+            spec.rules
+                .iter()
+                .map(|s| s.name())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
     let _ = writeln!(
         s,
-        "CMA-ES over {} membership-function parameters ({}), population {}, {} generations run \
+        "CMA-ES over {} parameters (the membership functions of {}{rules}), population {}, {} generations run \
          (at most {}; stopped by {}), seed {}, spread {} of each variable's range. Wall time {:.1} s.\n",
         r.dim,
         spec.var_names.join(", "),

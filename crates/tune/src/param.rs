@@ -10,6 +10,11 @@
 //! so that every candidate's feet are ordered and inside the range whatever `u` is (a non-finite
 //! coordinate counts as 0). `u = 0` gives the starting systems back. Terms of other shapes are
 //! left as they are.
+//!
+//! Optionally ([`Parameterisation::with_rules`]) the rule consequents of a system are tuned too:
+//! one more coordinate per rule and output whose consequent names a term (index c0 of n terms),
+//! giving `c = clamp(round(c0 + (n/2) · u), 1, n)`: always one of the output's terms. Rules
+//! whose consequent is 0 (none) or negative (NOT) are left as they are.
 
 use absbench_fuzzy::{Fis, MembershipFn};
 
@@ -57,6 +62,17 @@ struct TermSlot {
     offset: usize,
 }
 
+/// One tuned rule consequent.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct RuleSlot {
+    system: System,
+    rule: usize,
+    output: usize,
+    c0: i32,
+    terms: i32,
+    offset: usize,
+}
+
 /// The mapping from ℝⁿ to a (road type, pressure) pair of systems (module docs).
 #[derive(Debug, Clone)]
 pub struct Parameterisation {
@@ -64,6 +80,7 @@ pub struct Parameterisation {
     pressure: Fis,
     spread: f64,
     slots: Vec<TermSlot>,
+    rules: Vec<RuleSlot>,
     dim: usize,
 }
 
@@ -153,8 +170,60 @@ impl Parameterisation {
             pressure,
             spread,
             slots,
+            rules: Vec::new(),
             dim,
         }
+    }
+
+    /// The same space with the rule consequents of `systems` tuned as well (module docs); their
+    /// coordinates follow the membership functions'.
+    #[must_use]
+    pub fn with_rules(mut self, systems: &[System]) -> Self {
+        for &system in systems {
+            if self.rules.iter().any(|r| r.system == system) {
+                continue;
+            }
+            let fis = match system {
+                System::Road => &self.road,
+                System::Pressure => &self.pressure,
+            };
+            for (rule, r) in fis.rules().iter().enumerate() {
+                for (output, &c0) in r.consequents.iter().enumerate() {
+                    let terms = fis.outputs()[output].terms.len() as i32;
+                    if c0 > 0 && terms > 1 {
+                        self.rules.push(RuleSlot {
+                            system,
+                            rule,
+                            output,
+                            c0,
+                            terms,
+                            offset: self.dim,
+                        });
+                        self.dim += 1;
+                    }
+                }
+            }
+        }
+        self
+    }
+
+    /// The consequent of every tuned rule at `u`: (system, rule index, output index, term, 1-based).
+    #[must_use]
+    pub fn rule_consequents(&self, u: &[f64]) -> Vec<(System, usize, usize, i32)> {
+        self.rules
+            .iter()
+            .map(|r| {
+                let ui = u
+                    .get(r.offset)
+                    .copied()
+                    .filter(|x| x.is_finite())
+                    .unwrap_or(0.0);
+                let n = f64::from(r.terms);
+                let c = (f64::from(r.c0) + 0.5 * n * ui).round().clamp(1.0, n);
+                // In [1, n] by the clamp: the cast is exact.
+                (r.system, r.rule, r.output, c as i32)
+            })
+            .collect()
     }
 
     /// The number of coordinates n.
@@ -212,6 +281,13 @@ impl Parameterisation {
             };
             v.terms[term].mf = MembershipFn::from_name(slot.type_name, &y, n_inputs)
                 .map_err(|e| format!("term {}: {e:?}", v.terms[term].name))?;
+        }
+        for (system, rule, output, c) in self.rule_consequents(u) {
+            let parts = match system {
+                System::Road => &mut road,
+                System::Pressure => &mut pressure,
+            };
+            parts.rules[rule].consequents[output] = c;
         }
         let road = Fis::new(road).map_err(|e| format!("road-type system: {e}"))?;
         let pressure = Fis::new(pressure).map_err(|e| format!("pressure system: {e}"))?;

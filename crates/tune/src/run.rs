@@ -249,7 +249,8 @@ pub fn tune(
         spec.pressure.clone(),
         &spec.vars,
         spec.spread,
-    );
+    )
+    .with_rules(&spec.rules);
     if space.dim() < 2 {
         return Err(TuneError::Optimiser(format!(
             "the tuned variables ({}) have {} trimf/trapmf parameters; CMA-ES needs at least 2",

@@ -9,6 +9,7 @@
 //! # pressure_fis = "my-pressure.fis"
 //! tune = ["road.road", "pressure.error", "pressure.pressure"]   # system.variable
 //! spread = 0.3            # each parameter moves by at most spread × its variable's range
+//! # rules = ["pressure"]  # also tune these systems' rule consequents (default: none)
 //!
 //! [optimiser]
 //! generations = 40
@@ -37,7 +38,7 @@ use toml::Spanned;
 
 use crate::error::TuneError;
 use crate::objective::Weights;
-use crate::param::{VarRef, find_var, var_names};
+use crate::param::{System, VarRef, find_var, var_names};
 
 /// The largest spec file read, bytes.
 const MAX_SPEC_BYTES: u64 = 1 << 20;
@@ -59,6 +60,7 @@ struct Raw {
     pressure_fis: Option<Spanned<String>>,
     tune: Option<Spanned<Vec<Spanned<String>>>>,
     spread: Option<Spanned<f64>>,
+    rules: Option<Spanned<Vec<Spanned<String>>>>,
     optimiser: Option<RawOptimiser>,
     weights: Option<Spanned<Weights>>,
 }
@@ -114,6 +116,8 @@ pub struct TuneSpec {
     pub var_names: Vec<String>,
     /// The largest move of a parameter, in units of its variable's range.
     pub spread: f64,
+    /// The systems whose rule consequents are tuned too.
+    pub rules: Vec<System>,
     /// The optimiser.
     pub optimiser: OptimiserSpec,
     /// The objective's weights.
@@ -269,6 +273,30 @@ impl TuneSpec {
                 v
             }
         };
+        let mut rules = Vec::new();
+        for r in raw
+            .rules
+            .as_ref()
+            .map_or(&[][..], |r| r.get_ref().as_slice())
+        {
+            let system = match r.get_ref().as_str() {
+                "road" => System::Road,
+                "pressure" => System::Pressure,
+                other => {
+                    return Err(cx.err(
+                        Some(r.span()),
+                        format!("`rules`: no system `{other}` (expected road, pressure)"),
+                    ));
+                }
+            };
+            if rules.contains(&system) {
+                return Err(cx.err(
+                    Some(r.span()),
+                    format!("`rules`: `{}` is given twice", r.get_ref()),
+                ));
+            }
+            rules.push(system);
+        }
         let optimiser = optimiser(&cx, raw.optimiser.as_ref())?;
         let weights = match &raw.weights {
             None => Weights::default(),
@@ -302,6 +330,7 @@ impl TuneSpec {
             vars,
             var_names: names,
             spread,
+            rules,
             optimiser,
             weights,
         })

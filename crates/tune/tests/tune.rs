@@ -5,7 +5,7 @@ use std::path::Path;
 
 use absbench_control::shipped;
 use absbench_fuzzy::{Fis, MembershipFn};
-use absbench_tune::param::{Parameterisation, find_var};
+use absbench_tune::param::{Parameterisation, System, find_var};
 use absbench_tune::{TuneError, TuneSpec, tune};
 use proptest::prelude::*;
 
@@ -65,6 +65,16 @@ fn zero_is_the_paper() {
     let (r, p) = space.decode(&vec![0.0; space.dim()]).unwrap();
     assert_eq!(r.parts(), road.parts());
     assert_eq!(p.parts(), pressure.parts());
+    let space = space.with_rules(&[System::Pressure]);
+    assert_eq!(space.dim(), 81 + 9);
+    let (_, p) = space.decode(&vec![0.0; space.dim()]).unwrap();
+    assert_eq!(p.parts(), pressure.parts());
+    // A large move of the first rule's coordinate picks the last (or first) output term.
+    let mut u = vec![0.0; space.dim()];
+    u[81] = 10.0;
+    assert_eq!(space.rule_consequents(&u)[0], (System::Pressure, 0, 0, 5));
+    u[81] = -10.0;
+    assert_eq!(space.rule_consequents(&u)[0], (System::Pressure, 0, 0, 1));
 }
 
 proptest! {
@@ -93,6 +103,21 @@ proptest! {
         // The structure is kept: same rules, same term names.
         prop_assert_eq!(r.rules(), road.rules());
         prop_assert_eq!(p.rules(), pressure.rules());
+        // With the rule consequents: each names one of its output's terms; antecedents kept.
+        let with_rules = space.clone().with_rules(&[System::Road, System::Pressure]);
+        prop_assert_eq!(with_rules.dim(), 81 + 18);
+        let mut v = u.clone();
+        v.extend(u.iter().take(18).map(|x| x * 3.0));
+        let (r2, p2) = with_rules.decode(&v).unwrap();
+        check_valid(&r2);
+        check_valid(&p2);
+        for (fis, base) in [(&r2, &road), (&p2, &pressure)] {
+            let n = fis.outputs()[0].terms.len() as i32;
+            for (a, b) in fis.rules().iter().zip(base.rules()) {
+                prop_assert_eq!(&a.antecedents, &b.antecedents);
+                prop_assert!((1..=n).contains(&a.consequents[0]));
+            }
+        }
         for ((_, _, y), [lo, hi]) in space.term_params(&u).iter().zip(space.term_ranges()) {
             prop_assert!(y.windows(2).all(|w| w[0] <= w[1]));
             prop_assert!(y.iter().all(|x| *x >= lo && *x <= hi));
@@ -153,6 +178,11 @@ fn bad_specs_name_the_line() {
         "given twice",
     );
     expect_spec_err(&format!("{ok}spread = 1.5\n"), 3, "`spread` = 1.5");
+    expect_spec_err(
+        &format!("{ok}rules = [\"pressure\", \"brake\"]\n"),
+        3,
+        "no system `brake`",
+    );
     expect_spec_err(&format!("{ok}seed = -1\n"), 3, "`seed` = -1");
     expect_spec_err(
         &format!("{ok}[optimiser]\ngenerations = 0\n"),
