@@ -19,6 +19,7 @@ mod r13h_cmd;
 mod signals;
 mod sim_cmd;
 mod sweep_cmd;
+mod tune_cmd;
 mod virtual_bench_cmd;
 
 /// A virtual tire test bench for ABS control (Cabrera et al., IEEE TVT 2005).
@@ -46,6 +47,8 @@ enum Command {
     /// Parameter sweeps: run a spec's runs on all cores, merge shards, plot robustness maps.
     #[command(subcommand)]
     Sweep(sweep_cmd::SweepCommand),
+    /// Tunes the paper controller's membership functions (CMA-ES) on a training set of scenarios.
+    Tune(tune_cmd::TuneArgs),
 }
 
 /// Exit code for bad input (and any other error).
@@ -83,5 +86,6 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::R13h(a) => r13h_cmd::run(&a),
         Command::VirtualBench(a) => virtual_bench_cmd::run(&a),
         Command::Sweep(cmd) => sweep_cmd::run(cmd),
+        Command::Tune(a) => tune_cmd::run(&a),
     }
 }

@@ -155,7 +155,10 @@ pub(crate) fn warn(text: &str) {
 
 pub(crate) fn parse_kind(name: &str) -> anyhow::Result<ControllerKind> {
     ControllerKind::from_name(name.trim()).ok_or_else(|| {
-        let names: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+        let names: Vec<&str> = ControllerKind::ALL_WITH_TUNED
+            .iter()
+            .map(|k| k.name())
+            .collect();
         anyhow::anyhow!(
             "unknown controller `{name}` (expected one of {})",
             names.join(", ")

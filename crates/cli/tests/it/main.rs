@@ -8,5 +8,6 @@ mod robust;
 mod signals;
 mod sim;
 mod sweep;
+mod tune;
 mod util;
 mod virtual_bench;
