@@ -13,8 +13,8 @@ mod fonts;
 // Used by the streaming `run`/`compare`/`paper` (sim_cmd), being rewritten beside these.
 #[allow(dead_code)]
 mod output;
-mod rig_cmd;
 mod r13h_cmd;
+mod rig_cmd;
 #[allow(dead_code)]
 mod signals;
 mod sim_cmd;

@@ -2,8 +2,8 @@
 
 mod fis;
 mod output;
-mod rig;
 mod r13h;
+mod rig;
 mod robust;
 mod signals;
 mod sim;
