@@ -1,8 +1,10 @@
 //! `absbench`: a virtual tire test bench for antilock-braking control.
 //!
-//! Subcommands: `paper` (the paper's tests, figures and report), `run`, `compare`, and `fis`
-//! (`eval`, `check`, `surface`, `bench`). Every error is printed as one message that names the file, the
-//! line and the problem, and exits with code 2.
+//! Subcommands: `paper` (the paper's tests, figures and report), `run`, `compare`, `r13h` (the
+//! R13-H Annex 6 suite), `sweep` (`run`, `merge`, `plot`), `tune`, `rig` (the main application in
+//! real time), `virtual-bench` (a bench over UDP) and `fis` (`eval`, `check`, `surface`, `bench`).
+//! Every error is printed as one message that names the file, the line and the problem, and exits
+//! with code 2.
 
 use std::process::ExitCode;
 
@@ -10,11 +12,13 @@ use clap::{Parser, Subcommand};
 
 mod fis_cmd;
 mod fonts;
-// Used by the streaming `run`/`compare`/`paper` (sim_cmd), being rewritten beside these.
+// A little of its API is used only by the integration tests (tests/it/output.rs), which include
+// this module by path.
 #[allow(dead_code)]
 mod output;
 mod r13h_cmd;
 mod rig_cmd;
+// As `output`: the integration tests include it by path.
 #[allow(dead_code)]
 mod signals;
 mod sim_cmd;
