@@ -101,7 +101,11 @@ fn summary_json(
         status,
         reason,
         at_s,
-        warnings: scenario.warning_lines(),
+        warnings: {
+            let mut w = scenario.warning_lines();
+            w.extend(metrics::warnings::run_warnings(trace, &summary));
+            w
+        },
         metrics: &summary,
     };
     serde_json::to_string(&file).map_err(|e| e.to_string())

@@ -52,6 +52,21 @@ def test_run_from_a_path_matches_the_cli_summary_and_trace(root, cli, tmp_path):
         assert np.array_equal(a, b, equal_nan=True), name
 
 
+def test_a_run_without_standstill_warns_as_the_cli_does(tmp_path, cli):
+    path = tmp_path / "short.toml"
+    path.write_text(SMALL.replace("duration_s = ", "duration_s = 0.4 #"))
+    summary, _ = absbench.run(path, trace=False)
+    out = tmp_path / "out"
+    subprocess.run(
+        [cli, "run", str(path), "--out", str(out), "--no-plots"],
+        check=True,
+        capture_output=True,
+    )
+    expected = json.loads((out / "summary.json").read_text())
+    assert any(w.startswith("no standstill") for w in summary["warnings"]), summary["warnings"]
+    assert summary["warnings"] == expected["warnings"]
+
+
 def test_the_trace_is_a_float64_table_with_the_trace_columns():
     summary, trace = absbench.run(SMALL)
     assert isinstance(trace, pa.Table)

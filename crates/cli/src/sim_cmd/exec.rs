@@ -6,7 +6,6 @@
 
 use std::path::Path;
 
-use absbench_core::fault;
 use absbench_sim::metrics::{self, Summary};
 use absbench_sim::sink::{
     CsvSink, NullSink, ParquetSink, ThreadedSink, TraceFormat, trace_channel_names,
@@ -164,66 +163,7 @@ pub(crate) fn write_summary_with(
     Ok(())
 }
 
-/// The names of the fault kinds in `bits`.
-pub(crate) fn fault_kinds(bits: u32) -> Vec<&'static str> {
-    fault::ALL
-        .iter()
-        .filter(|(bit, _)| bits & bit != 0)
-        .map(|(_, name)| *name)
-        .collect()
-}
-
-/// The run's own warnings: no standstill, a poor speed estimate, controller faults.
-pub(crate) fn run_warnings(trace: &Trace, summary: &Summary) -> Vec<String> {
-    let mut w = Vec::new();
-    if !summary.stopped {
-        w.push(format!(
-            "no standstill: the run ended at {:.2} s with the belt at {:.2} m/s",
-            summary.simulated_time_s, summary.final_speed_mps
-        ));
-    }
-    // The estimate over the whole run, not only the ABS window (which is empty when the driver
-    // never brakes, while v̂ can still drift).
-    let (mut sq, mut n) = (0.0, 0usize);
-    for (est, v) in trace
-        .get(Channel::BeltSpeedEst)
-        .iter()
-        .zip(trace.get(Channel::BeltSpeed))
-    {
-        if est.is_finite() && v.is_finite() {
-            sq += (est - v) * (est - v);
-            n += 1;
-        }
-    }
-    let whole_rms = (n > 0).then(|| (sq / n as f64).sqrt());
-    let worst = summary
-        .belt_speed_estimate_rmse_mps
-        .into_iter()
-        .chain(whole_rms)
-        .fold(f64::NAN, f64::max);
-    if worst > 1.0 {
-        w.push(format!(
-            "the belt-speed estimate is off by {worst:.2} m/s RMS (more than 1 m/s)"
-        ));
-    }
-    if summary.fault_time_s > 0.0 {
-        let bits = trace.get(Channel::Fault).iter().fold(0u32, |acc, &f| {
-            if f.is_finite() { acc | f as u32 } else { acc }
-        });
-        let first = trace
-            .get(Channel::Fault)
-            .iter()
-            .zip(trace.get(Channel::Time))
-            .find(|(f, _)| **f != 0.0)
-            .map_or(0.0, |(_, t)| *t);
-        w.push(format!(
-            "controller faults for {:.3} s, first at {first:.3} s: {}",
-            summary.fault_time_s,
-            fault_kinds(bits).join(", ")
-        ));
-    }
-    w
-}
+pub(crate) use absbench_sim::metrics::warnings::run_warnings;
 
 /// Runs `scenario`, streaming its trace and summary into `dir` when given (else in memory only).
 ///

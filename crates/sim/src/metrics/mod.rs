@@ -81,6 +81,7 @@ use crate::trace::{Channel, Trace};
 pub use absbench_control::road_class::{RoadClass, RoadClasses};
 
 pub mod measures;
+pub mod warnings;
 
 use measures::Run;
 
