@@ -4,10 +4,10 @@
 //! real-time mutex shared with the virtual-bench tests; every loop is bounded in count and time.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::util::{absbench, repo_root, run};
+use crate::util::{VirtualBench, absbench, repo_root, run};
 use crate::virtual_bench::REAL_TIME;
 
 fn serial() -> std::sync::MutexGuard<'static, ()> {
@@ -55,63 +55,6 @@ fn absbench_rt() -> Command {
     }
 }
 
-/// A spawned virtual bench; killed when dropped.
-struct Bench {
-    child: Option<Child>,
-    addr: String,
-    _dir: tempfile::TempDir,
-}
-
-impl Bench {
-    fn spawn(scenario: &Path, extra: &[&str]) -> Bench {
-        let dir = tempfile::tempdir().unwrap();
-        let port_file = dir.path().join("port");
-        let child = absbench_rt()
-            .arg("virtual-bench")
-            .arg(scenario)
-            .args(["--listen", "127.0.0.1:0", "--port-file"])
-            .arg(&port_file)
-            .args(extra)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let mut port = None;
-        for _ in 0..1000 {
-            if let Ok(text) = std::fs::read_to_string(&port_file) {
-                port = text.trim().parse::<u16>().ok();
-                if port.is_some() {
-                    break;
-                }
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        let port = port.expect("the virtual bench wrote its port file");
-        Bench {
-            child: Some(child),
-            addr: format!("udp://127.0.0.1:{port}"),
-            _dir: dir,
-        }
-    }
-
-    /// Kills the bench and returns its stdout.
-    fn kill(mut self) -> String {
-        let mut child = self.child.take().unwrap();
-        let _ = child.kill();
-        let out = child.wait_with_output().unwrap();
-        String::from_utf8_lossy(&out.stdout).into_owned()
-    }
-}
-
-impl Drop for Bench {
-    fn drop(&mut self) {
-        if let Some(c) = self.child.as_mut() {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
-
 fn rig(scenario: &Path, bench: &str, out: &Path, extra: &[&str]) -> Command {
     let mut c = absbench();
     c.arg("rig")
@@ -156,9 +99,9 @@ fn lockstep_in_process_and_over_udp_gives_the_offline_trace_bit_for_bit() {
         assert_eq!(o.status.code(), Some(0), "{err}");
         assert!(stdout.contains("timing (lockstep)"), "{stdout}");
         same_file(&reference.join("trace.csv"), &sim_out.join("trace.csv"));
-        let bench = Bench::spawn(&s, &["--lockstep", "--once"]);
+        let bench = VirtualBench::spawn_with(absbench_rt(), &s, &["--lockstep", "--once"]);
         let udp_out = tmp.path().join(format!("{name}-udp"));
-        let (o, _, err) = run(&mut rig(&s, &bench.addr, &udp_out, &["--lockstep"]));
+        let (o, _, err) = run(&mut rig(&s, &bench.url(), &udp_out, &["--lockstep"]));
         assert_eq!(o.status.code(), Some(0), "{err}");
         same_file(&reference.join("trace.csv"), &udp_out.join("trace.csv"));
         let j = summary(&udp_out);
@@ -233,9 +176,9 @@ fn real_time_over_udp_is_faithful_to_the_offline_run() {
         // beside it (`real_time_over_udp_to_another_process_is_faithful`).
         let mut misses = Vec::new();
         for attempt in 0..2 {
-            let bench = Bench::spawn(&s, &["--once"]);
+            let bench = VirtualBench::spawn_with(absbench_rt(), &s, &["--once"]);
             let out = tmp.path().join(format!("{name}-rt{attempt}"));
-            let (o, stdout, err) = run(&mut rig(&s, &bench.addr, &out, &["--max-overruns", "10"]));
+            let (o, stdout, err) = run(&mut rig(&s, &bench.url(), &out, &["--max-overruns", "10"]));
             assert!(matches!(o.status.code(), Some(0 | 3)), "{err}");
             assert!(stdout.contains("timing (real-time)"), "{stdout}");
             let j = summary(&out);
@@ -290,9 +233,9 @@ fn a_bench_killed_mid_test_ends_fail_safe_with_the_data_kept() {
     let _g = serial();
     let tmp = tempfile::tempdir().unwrap();
     let s = paper("fig14-dry-wet.toml");
-    let bench = Bench::spawn(&s, &["--once"]);
+    let bench = VirtualBench::spawn_with(absbench_rt(), &s, &["--once"]);
     let out = tmp.path().join("o");
-    let child = rig(&s, &bench.addr, &out, &[])
+    let child = rig(&s, &bench.url(), &out, &[])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -332,9 +275,9 @@ fn five_percent_of_frames_dropped_the_test_completes_without_lock_and_counts_the
     let _g = serial();
     let tmp = tempfile::tempdir().unwrap();
     let s = paper("fig14-dry-wet.toml");
-    let bench = Bench::spawn(&s, &["--once", "--drop-frames", "0.05"]);
+    let bench = VirtualBench::spawn_with(absbench_rt(), &s, &["--once", "--drop-frames", "0.05"]);
     let out = tmp.path().join("o");
-    let (o, _, err) = run(&mut rig(&s, &bench.addr, &out, &[]));
+    let (o, _, err) = run(&mut rig(&s, &bench.url(), &out, &[]));
     assert_eq!(o.status.code(), Some(0), "{err}");
     let j = summary(&out);
     assert_eq!(j["status"], "completed");
@@ -355,8 +298,8 @@ fn a_second_rig_on_a_busy_bench_is_refused_with_exit_2() {
     let _g = serial();
     let tmp = tempfile::tempdir().unwrap();
     let s = shortened(tmp.path(), "fig14-dry-wet.toml", 1.5);
-    let bench = Bench::spawn(&s, &["--once"]);
-    let first = rig(&s, &bench.addr, &tmp.path().join("a"), &[])
+    let bench = VirtualBench::spawn_with(absbench_rt(), &s, &["--once"]);
+    let first = rig(&s, &bench.url(), &tmp.path().join("a"), &[])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -369,7 +312,7 @@ fn a_second_rig_on_a_busy_bench_is_refused_with_exit_2() {
         }
         std::thread::sleep(Duration::from_millis(10));
     }
-    let (o, _, err) = run(&mut rig(&s, &bench.addr, &tmp.path().join("b"), &[]));
+    let (o, _, err) = run(&mut rig(&s, &bench.url(), &tmp.path().join("b"), &[]));
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("busy"), "{err}");
     // The first test is not the point here: on a shared machine it may end fail-safe (a stall).
@@ -385,14 +328,14 @@ fn a_second_rig_on_a_busy_bench_is_refused_with_exit_2() {
 fn a_test_outside_the_bench_ranges_is_refused_and_the_bench_sees_no_command() {
     let _g = serial();
     let tmp = tempfile::tempdir().unwrap();
-    let bench = Bench::spawn(&paper("fig14-dry-wet.toml"), &["--once"]);
+    let bench = VirtualBench::spawn_with(absbench_rt(), &paper("fig14-dry-wet.toml"), &["--once"]);
     let text = std::fs::read_to_string(paper("fig14-dry-wet.toml"))
         .unwrap()
         .replace("initial_speed_mps = 27.2", "initial_speed_mps = 60.0")
         + "\n[bench]\nmax_belt_speed_kph = 250.0\n";
     let s = tmp.path().join("fast.toml");
     std::fs::write(&s, text).unwrap();
-    let (o, _, err) = run(&mut rig(&s, &bench.addr, &tmp.path().join("o"), &[]));
+    let (o, _, err) = run(&mut rig(&s, &bench.url(), &tmp.path().join("o"), &[]));
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
         err.contains("refused")
@@ -411,8 +354,8 @@ fn sigint_releases_the_valve_and_exits_130_with_the_data_written() {
     let tmp = tempfile::tempdir().unwrap();
     let s = paper("fig14-dry-wet.toml");
     let out = tmp.path().join("o");
-    let bench = Bench::spawn(&s, &["--once"]);
-    let child = rig(&s, &bench.addr, &out, &[])
+    let bench = VirtualBench::spawn_with(absbench_rt(), &s, &["--once"]);
+    let child = rig(&s, &bench.url(), &out, &[])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -484,9 +427,9 @@ fn sigterm_exits_143_and_a_lockstep_rig_on_a_real_time_bench_is_bad_setup() {
     assert_eq!(summary(&out)["status"], "interrupted");
 
     // A bench of the other pace refuses the start: a failed test, exit 2, nothing moved.
-    let bench = Bench::spawn(&s, &["--once"]);
+    let bench = VirtualBench::spawn_with(absbench_rt(), &s, &["--once"]);
     let out = tmp.path().join("pace");
-    let (o, _, err) = run(&mut rig(&s, &bench.addr, &out, &["--lockstep"]));
+    let (o, _, err) = run(&mut rig(&s, &bench.url(), &out, &["--lockstep"]));
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("refused"), "{err}");
     let j = summary(&out);

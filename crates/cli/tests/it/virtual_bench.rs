@@ -2,8 +2,8 @@
 //! Every test that runs a bench takes [`REAL_TIME`], so that two of them never share the cores;
 //! every loop is bounded in count and time.
 
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::path::PathBuf;
+use std::process::Command;
 use std::sync::Mutex;
 use std::time::Duration;
 
@@ -13,7 +13,7 @@ use absbench_link::{
 use absbench_plant::Setpoints;
 use absbench_sim::Scenario;
 
-use crate::util::{absbench, repo_root, run};
+use crate::util::{VirtualBench, absbench, repo_root, run};
 
 /// Held by every test that runs a bench or a real-time loop.
 pub static REAL_TIME: Mutex<()> = Mutex::new(());
@@ -26,53 +26,21 @@ fn fig14() -> PathBuf {
     repo_root().join("scenarios/paper/fig14-dry-wet.toml")
 }
 
-/// A virtual bench process; killed when dropped.
-struct VirtualBench {
-    child: Option<Child>,
-    addr: String,
-    _dir: tempfile::TempDir,
+/// What these tests do with a virtual bench beyond spawning it.
+trait BenchProcess {
+    fn connect(&self) -> UdpLink;
+    fn wait(self) -> (Option<i32>, String);
+    fn signal(&self, name: &str);
 }
 
-impl VirtualBench {
-    fn spawn(scenario: &Path, extra: &[&str]) -> VirtualBench {
-        let dir = tempfile::tempdir().unwrap();
-        let port_file = dir.path().join("port");
-        let child = absbench()
-            .arg("virtual-bench")
-            .arg(scenario)
-            .args(["--listen", "127.0.0.1:0", "--port-file"])
-            .arg(&port_file)
-            .args(extra)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let mut port = None;
-        // At most 10 s for the bench to bind.
-        for _ in 0..1000 {
-            if let Ok(text) = std::fs::read_to_string(&port_file) {
-                port = text.trim().parse::<u16>().ok();
-                if port.is_some() {
-                    break;
-                }
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        let port = port.expect("the virtual bench wrote its port file");
-        VirtualBench {
-            child: Some(child),
-            addr: format!("127.0.0.1:{port}"),
-            _dir: dir,
-        }
-    }
-
+impl BenchProcess for VirtualBench {
     fn connect(&self) -> UdpLink {
-        UdpLink::connect(&format!("udp://{}", self.addr), Duration::from_secs(2)).unwrap()
+        UdpLink::connect(&self.url(), Duration::from_secs(2)).unwrap()
     }
 
     /// Waits (at most 10 s) for the process to exit; its exit code and stdout.
     fn wait(mut self) -> (Option<i32>, String) {
-        let mut child = self.child.take().unwrap();
+        let mut child = self.take_child();
         for _ in 0..1000 {
             if child.try_wait().unwrap().is_some() {
                 break;
@@ -91,21 +59,12 @@ impl VirtualBench {
     }
 
     fn signal(&self, name: &str) {
-        let pid = self.child.as_ref().unwrap().id().to_string();
+        let pid = self.child().id().to_string();
         let ok = Command::new("kill")
             .args([&format!("-{name}"), &pid])
             .status()
             .unwrap();
         assert!(ok.success());
-    }
-}
-
-impl Drop for VirtualBench {
-    fn drop(&mut self) {
-        if let Some(mut c) = self.child.take() {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
     }
 }
 
