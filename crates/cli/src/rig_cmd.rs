@@ -19,7 +19,7 @@ use absbench_link::{BenchLink, LinkError, SimLink, UdpLink};
 use absbench_rig::{End, Mode, RIG_CHANNELS, Rig, RigOptions, RigOutcome};
 use absbench_sim::metrics;
 use absbench_sim::sink::TraceFormat;
-use absbench_sim::{RunPlan, Scenario, StopReason, Trace};
+use absbench_sim::{RunPlan, Scenario, StopReason};
 use anyhow::{Context, bail};
 use clap::Args;
 use serde_json::{Map, Value, json};
@@ -103,21 +103,7 @@ pub fn run(a: &RigArgs) -> anyhow::Result<ExitCode> {
     };
     let rig = Rig::new(plan, link, options)
         .with_context(|| format!("{}: the test was not started", scenario.path.display()))?;
-    let mut o = Outcome {
-        scenario: scenario.clone(),
-        trace: Trace::default(),
-        summary: metrics::summarize(
-            &Trace::default(),
-            &scenario.metrics_config(),
-            &scenario.name,
-            scenario.controller_kind().name(),
-        ),
-        error: None,
-        status: Status::Running,
-        at_s: None,
-        warnings: scenario.warning_lines(),
-        model: "",
-    };
+    let mut o = Outcome::running(&scenario);
     write_summary_with(&dir, &o, None)?;
     let mut trace_file = FileSink::open_named(
         &dir,

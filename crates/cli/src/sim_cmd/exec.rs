@@ -49,6 +49,28 @@ pub(crate) struct Outcome {
     pub model: &'static str,
 }
 
+impl Outcome {
+    /// A run of `scenario` that has not recorded anything yet: status `running`, the metrics of
+    /// no rows, the scenario's warnings.
+    pub(crate) fn running(scenario: &Scenario) -> Outcome {
+        Outcome {
+            scenario: scenario.clone(),
+            trace: Trace::default(),
+            summary: metrics::summarize(
+                &Trace::default(),
+                &scenario.metrics_config(),
+                &scenario.name,
+                scenario.controller_kind().name(),
+            ),
+            error: None,
+            status: Status::Running,
+            at_s: None,
+            warnings: scenario.warning_lines(),
+            model: "",
+        }
+    }
+}
+
 /// What goes into `summary.json`: the status, then the metrics.
 #[derive(Serialize)]
 struct SummaryFile<'a> {
@@ -186,21 +208,7 @@ fn simulate_with(
     opts: RunOptions,
     controller: Option<Box<dyn absbench_core::Controller>>,
 ) -> anyhow::Result<Outcome> {
-    let mut o = Outcome {
-        scenario: scenario.clone(),
-        trace: Trace::default(),
-        summary: metrics::summarize(
-            &Trace::default(),
-            &scenario.metrics_config(),
-            &scenario.name,
-            scenario.controller_kind().name(),
-        ),
-        error: None,
-        status: Status::Running,
-        at_s: None,
-        warnings: scenario.warning_lines(),
-        model: "",
-    };
+    let mut o = Outcome::running(scenario);
     if let Some(dir) = dir {
         write_summary(dir, &o)?;
     }
