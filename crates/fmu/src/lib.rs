@@ -94,3 +94,6 @@ pub trait Model: Send {
     /// Back to the state after instantiation (parameters at their defaults).
     fn reset(&mut self);
 }
+
+pub mod bench;
+pub mod controller;
