@@ -14,6 +14,7 @@ use absbench_sim::{RunPlan, StopReason};
 
 use crate::acquisition::{RIG_N, Row, col};
 use crate::fault::{Fault, FaultKind};
+use crate::monitor::{RigMonitor, RigThread, ThreadState};
 use crate::shared::{Shared, reading};
 use crate::supervisor::{self, SILENT_PERIODS};
 
@@ -54,6 +55,17 @@ pub(crate) struct Measured {
     pub allocations: Option<u64>,
 }
 
+/// What the control thread is asked from outside, and where it reports.
+#[derive(Clone, Copy)]
+pub(crate) struct Requests<'a> {
+    /// SIGINT / SIGTERM: release the valve and end.
+    pub stop: Option<&'a AtomicBool>,
+    /// The operator's fail-safe (the console's stop).
+    pub fail_safe: Option<&'a AtomicBool>,
+    /// The console's live view.
+    pub monitor: Option<&'a RigMonitor>,
+}
+
 pub(crate) struct ControlLoop<'a> {
     pub link: &'a mut dyn BenchLink,
     pub controller: &'a mut dyn Controller,
@@ -62,6 +74,8 @@ pub(crate) struct ControlLoop<'a> {
     pub shared: &'a Shared,
     pub ring: rtrb::Producer<Row>,
     pub stop: Option<&'a AtomicBool>,
+    pub fail_safe_req: Option<&'a AtomicBool>,
+    pub monitor: Option<&'a RigMonitor>,
     pub alloc_probe: Option<fn() -> u64>,
     pub spin_ns: u64,
     pub measured: Measured,
@@ -101,7 +115,7 @@ impl<'a> ControlLoop<'a> {
         desc: BenchDescription,
         shared: &'a Shared,
         ring: rtrb::Producer<Row>,
-        stop: Option<&'a AtomicBool>,
+        requests: Requests<'a>,
         alloc_probe: Option<fn() -> u64>,
         spin_ns: u64,
     ) -> Self {
@@ -114,7 +128,9 @@ impl<'a> ControlLoop<'a> {
             desc,
             shared,
             ring,
-            stop,
+            stop: requests.stop,
+            fail_safe_req: requests.fail_safe,
+            monitor: requests.monitor,
             alloc_probe,
             spin_ns,
             measured: Measured {
@@ -138,6 +154,40 @@ impl<'a> ControlLoop<'a> {
 
     fn stop_requested(&self) -> bool {
         self.stop.is_some_and(|f| f.load(Ordering::Relaxed))
+    }
+
+    /// The operator's fail-safe request: enters the fail-safe at bench time `t_s`.
+    fn check_operator(&mut self, t_s: f64) {
+        if self.fail_safe.is_none()
+            && self
+                .fail_safe_req
+                .is_some_and(|f| f.load(Ordering::Relaxed))
+        {
+            self.enter_fail_safe(Fault {
+                kind: FaultKind::Operator,
+                value: 0.0,
+                at_s: t_s,
+            });
+        }
+    }
+
+    fn running(&self) {
+        if let Some(m) = self.monitor {
+            m.set_thread(RigThread::Control, ThreadState::Running);
+        }
+    }
+
+    /// Stores the step's state into the console's monitor.
+    fn report(&self, t_s: f64) {
+        if let Some(m) = self.monitor {
+            m.set_t_s(t_s);
+            m.set_overruns(self.measured.overruns);
+            if let Some(f) = self.fail_safe {
+                m.set_fault(f, true);
+            } else if let Some(f) = self.shared.fault.get() {
+                m.set_fault(f, false);
+            }
+        }
     }
 
     fn t_of(&self, f: &SensorFrame) -> f64 {
@@ -205,6 +255,9 @@ impl<'a> ControlLoop<'a> {
             _ => 0.0,
         };
         self.last_seq = Some(f.seq);
+        if let Some(m) = self.monitor {
+            m.add_frames_lost(lost as u64);
+        }
         let mut rig = [0.0; RIG_N];
         rig[col::T] = self.t_of(f);
         rig[col::SEQ] = f.seq as f64;
@@ -385,6 +438,7 @@ impl<'a> ControlLoop<'a> {
                 at_s: 0.0,
             };
         }
+        self.running();
         let before = self.probe();
         let end = self.lockstep_loop(tpc, tpr);
         if let (Some(b), Some(a)) = (before, self.probe()) {
@@ -427,6 +481,7 @@ impl<'a> ControlLoop<'a> {
                     self.release(f.tick);
                     return End::Interrupted { at_s: last_t };
                 }
+                self.check_operator(last_t);
                 if let Some(fault) = self.shared.fault.get() {
                     self.enter_fail_safe(fault);
                 }
@@ -439,6 +494,7 @@ impl<'a> ControlLoop<'a> {
                     self.inline_checks(&f);
                 }
                 self.measured.steps += 1;
+                self.report(last_t);
             }
             if k.is_multiple_of(tpr) {
                 self.record(&f, f64::NAN, f64::NAN);
@@ -491,6 +547,7 @@ impl<'a> ControlLoop<'a> {
                 });
             }
         };
+        self.running();
         let before = self.probe();
         let end = self.realtime_loop(first);
         if let (Some(b), Some(a)) = (before, self.probe()) {
@@ -625,6 +682,7 @@ impl<'a> ControlLoop<'a> {
                 }
                 return End::Interrupted { at_s: last_t };
             }
+            self.check_operator(last_t);
             if let Some(fault) = self.shared.fault.get() {
                 self.enter_fail_safe(fault);
             }
@@ -688,6 +746,7 @@ impl<'a> ControlLoop<'a> {
                 }
             };
             self.measured.steps += 1;
+            self.report(last_t);
             if self.measured.jitter_ns.len() < self.measured.jitter_ns.capacity() {
                 self.measured.jitter_ns.push(jitter);
             }

@@ -29,10 +29,12 @@ pub enum FaultKind {
     Acquisition = 10,
     /// The bench's watchdog released the valve (it missed our commands).
     BenchWatchdog = 11,
+    /// The operator asked for the fail-safe (the console's stop button).
+    Operator = 12,
 }
 
 impl FaultKind {
-    fn from_code(c: u32) -> Option<FaultKind> {
+    pub(crate) fn from_code(c: u32) -> Option<FaultKind> {
         use FaultKind::*;
         [
             SilentBench,
@@ -46,6 +48,7 @@ impl FaultKind {
             Link,
             Acquisition,
             BenchWatchdog,
+            Operator,
         ]
         .into_iter()
         .find(|k| *k as u32 == c)
@@ -101,6 +104,7 @@ impl Fault {
                 "the bench's watchdog released the valve (no command for 3 control periods)"
                     .to_owned()
             }
+            FaultKind::Operator => "stopped by the operator from the console".to_owned(),
         }
     }
 }

@@ -22,11 +22,13 @@ pub mod cell;
 pub mod check;
 pub mod control;
 pub mod fault;
+pub mod monitor;
 pub mod rt;
 mod shared;
 pub mod supervisor;
 pub mod timing;
 
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use absbench_core::Controller;
@@ -37,6 +39,7 @@ pub use acquisition::{RIG_CHANNELS, RigTrace};
 pub use check::{Refusal, check_plan};
 pub use control::End;
 pub use fault::{Fault, FaultKind};
+pub use monitor::{MonitorSnapshot, RigMonitor, RigThread, SupervisorState, ThreadState};
 pub use timing::Timing;
 
 use crate::cell::SeqCell;
@@ -65,7 +68,7 @@ pub enum Mode {
 }
 
 /// Options of a test.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct RigOptions {
     /// Real time or lockstep.
     pub mode: Mode,
@@ -85,6 +88,13 @@ pub struct RigOptions {
     /// reported as [`RigOutcome::control_thread_allocations`] (a test passes a counting
     /// allocator's per-thread count).
     pub alloc_probe: Option<fn() -> u64>,
+    /// The operator's fail-safe request (a console's stop button): checked at every control
+    /// step; once set, the test goes fail-safe ([`FaultKind::Operator`]): the valve follows the
+    /// driver's demand, the actuators hold, until standstill or the end time.
+    pub fail_safe: Option<Arc<AtomicBool>>,
+    /// A live view of the test (threads, supervisor, counters) for a console; the threads store
+    /// into its atomics, without a lock or an allocation.
+    pub monitor: Option<Arc<RigMonitor>>,
 }
 
 impl Default for RigOptions {
@@ -97,6 +107,8 @@ impl Default for RigOptions {
             spin_us: DEFAULT_SPIN_US,
             stop: None,
             alloc_probe: None,
+            fail_safe: None,
+            monitor: None,
         }
     }
 }
@@ -255,29 +267,49 @@ impl Rig {
         let max_rows = self.plan.max_rows();
         let plan = &self.plan;
         let desc = self.description.clone();
-        let options = self.options;
+        let options = self.options.clone();
+        let monitor = options.monitor.as_deref();
+        let fail_safe_req = options.fail_safe.as_deref();
+        let (max_overruns, realtime_priority, stop, alloc_probe, spin_us) = (
+            options.max_overruns,
+            options.realtime_priority,
+            options.stop,
+            options.alloc_probe,
+            options.spin_us,
+        );
         let link: &mut dyn BenchLink = self.link.as_mut();
         let controller: &mut dyn Controller = self.controller.as_mut();
         let (end, measured, fifo, acquired) = std::thread::scope(|s| {
             let shared = &shared;
-            let acq =
-                s.spawn(move || acquisition::run(shared, consumer, max_rows, trace_sink, rig_sink));
+            let acq = s.spawn(move || {
+                set_state(monitor, RigThread::Acquisition, ThreadState::Running);
+                let a = acquisition::run(shared, consumer, max_rows, trace_sink, rig_sink);
+                let st = if a.sink_error.is_some() {
+                    ThreadState::Failed
+                } else {
+                    ThreadState::Done
+                };
+                set_state(monitor, RigThread::Acquisition, st);
+                a
+            });
             let helpers = realtime.then(|| {
                 let sup_desc = desc.clone();
                 let sup = s.spawn(move || {
-                    supervisor::run(
-                        shared,
-                        &sup_desc,
-                        plan.control_period_s,
-                        options.max_overruns,
-                    );
+                    set_state(monitor, RigThread::Supervisor, ThreadState::Running);
+                    supervisor::run(shared, &sup_desc, plan.control_period_s, max_overruns);
+                    set_state(monitor, RigThread::Supervisor, ThreadState::Done);
                 });
-                let mov = s.spawn(move || movements(shared, plan));
+                let mov = s.spawn(move || {
+                    set_state(monitor, RigThread::Movements, ThreadState::Running);
+                    movements(shared, plan);
+                    set_state(monitor, RigThread::Movements, ThreadState::Done);
+                });
                 (sup, mov)
             });
             let ctl = s.spawn(move || {
-                let fifo = (realtime && options.realtime_priority)
-                    .then(|| rt::set_fifo(rt::CONTROL_PRIORITY));
+                set_state(monitor, RigThread::Control, ThreadState::Starting);
+                let fifo =
+                    (realtime && realtime_priority).then(|| rt::set_fifo(rt::CONTROL_PRIORITY));
                 let mut c = control::ControlLoop::new(
                     link,
                     controller,
@@ -285,27 +317,40 @@ impl Rig {
                     desc,
                     shared,
                     producer,
-                    options.stop,
-                    options.alloc_probe,
-                    u64::from(options.spin_us) * 1000,
+                    control::Requests {
+                        stop,
+                        fail_safe: fail_safe_req,
+                        monitor,
+                    },
+                    alloc_probe,
+                    u64::from(spin_us) * 1000,
                 );
                 let end = if realtime {
                     c.run_realtime()
                 } else {
                     c.run_lockstep()
                 };
+                let st = if matches!(end, End::Failed { .. }) {
+                    ThreadState::Failed
+                } else {
+                    ThreadState::Done
+                };
+                set_state(monitor, RigThread::Control, st);
                 (end, std::mem::take(&mut c.measured), fifo)
             });
             let (end, measured, fifo) = match ctl.join() {
                 Ok(r) => r,
-                Err(_) => (
-                    End::Failed {
-                        reason: "the control thread panicked".to_owned(),
-                        at_s: 0.0,
-                    },
-                    control::Measured::default(),
-                    None,
-                ),
+                Err(_) => {
+                    set_state(monitor, RigThread::Control, ThreadState::Failed);
+                    (
+                        End::Failed {
+                            reason: "the control thread panicked".to_owned(),
+                            at_s: 0.0,
+                        },
+                        control::Measured::default(),
+                        None,
+                    )
+                }
             };
             shared.done.store(true, Ordering::Release);
             if let Some((sup, mov)) = helpers {
@@ -349,6 +394,12 @@ impl Rig {
             control_thread_allocations: measured.allocations,
             sink_error: acquired.sink_error,
         }
+    }
+}
+
+fn set_state(m: Option<&RigMonitor>, t: RigThread, s: ThreadState) {
+    if let Some(m) = m {
+        m.set_thread(t, s);
     }
 }
 

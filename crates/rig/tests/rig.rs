@@ -359,6 +359,78 @@ fn an_operator_stop_releases_the_valve_and_ends_interrupted() {
     assert!(!o.trace.is_empty());
 }
 
+/// The console's stop: the operator's fail-safe request ends the test fail-safe (kind
+/// `Operator`, the valve following the driver's demand), and the monitor shows it all, without an
+/// allocation on the control thread.
+#[test]
+fn an_operator_fail_safe_request_goes_fail_safe_and_the_monitor_shows_it() {
+    use absbench_rig::{RigMonitor, SupervisorState, ThreadState};
+    use std::sync::Arc;
+    let _g = serial();
+    let s = scenario("fig14-dry-wet.toml");
+    let plan = RunPlan::new(&s).unwrap();
+    let flag = Arc::new(AtomicBool::new(false));
+    let monitor = Arc::new(RigMonitor::new());
+    let rig = Rig::new(
+        plan.clone(),
+        sim_link(&plan),
+        RigOptions {
+            fail_safe: Some(Arc::clone(&flag)),
+            monitor: Some(Arc::clone(&monitor)),
+            max_overruns: 10,
+            ..realtime()
+        },
+    )
+    .unwrap();
+    let (f2, m2) = (Arc::clone(&flag), Arc::clone(&monitor));
+    let t = std::thread::spawn(move || {
+        let mut seen_running = false;
+        for _ in 0..100 {
+            std::thread::sleep(Duration::from_millis(5));
+            let snap = m2.snapshot();
+            if snap.threads.iter().all(|s| *s == ThreadState::Running) && snap.t_s > 0.0 {
+                seen_running = true;
+            }
+            if snap.t_s > 0.3 {
+                break;
+            }
+        }
+        f2.store(true, Ordering::SeqCst);
+        seen_running
+    });
+    let o = run(rig);
+    assert!(
+        t.join().unwrap(),
+        "the monitor never showed the four threads running"
+    );
+    let End::FailSafe(f) = o.end else {
+        panic!("{:?}", o.end)
+    };
+    assert_eq!(f.kind, FaultKind::Operator);
+    assert_eq!(
+        f.reason(plan.control_period_s, 3),
+        "stopped by the operator from the console"
+    );
+    assert!(f.at_s > 0.2 && f.at_s < 2.0, "{}", f.at_s);
+    assert_eq!(o.control_thread_allocations, Some(0));
+    // After the request the valve follows the driver's demand.
+    let (t_s, cmd, demand) = (
+        o.trace.get(Channel::Time),
+        o.trace.get(Channel::PressureCmd),
+        o.trace.get(Channel::PressureDemand),
+    );
+    let i = t_s.iter().position(|t| *t > f.at_s + 0.05).unwrap();
+    assert_eq!(cmd[i], demand[i]);
+    let snap = monitor.snapshot();
+    assert_eq!(snap.supervisor, SupervisorState::FailSafe);
+    assert_eq!(snap.fault.map(|f| f.kind), Some(FaultKind::Operator));
+    assert!(
+        snap.threads.iter().all(|s| *s == ThreadState::Done),
+        "{snap:?}"
+    );
+    assert!(snap.t_s >= f.at_s);
+}
+
 /// A controller that commands NaN after 0.3 s: fail-safe, the valve follows the driver.
 #[test]
 fn a_non_finite_command_goes_fail_safe_with_the_demand_on_the_valve() {
