@@ -2,7 +2,7 @@
 //!
 //! Subcommands: `paper` (the paper's tests, figures and report), `run`, `compare`, `r13h` (the
 //! R13-H Annex 6 suite), `sweep` (`run`, `merge`, `plot`), `tune`, `rig` (the main application in
-//! real time), `virtual-bench` (a bench over UDP) and `fis` (`eval`, `check`, `surface`, `bench`).
+//! real time), `virtual-bench` (a bench over UDP), `console` (the bench console, a web page) and `fis` (`eval`, `check`, `surface`, `bench`).
 //! Every error is printed as one message that names the file, the line and the problem, and exits
 //! with code 2.
 
@@ -10,6 +10,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod console_cmd;
 mod fis_cmd;
 mod fonts;
 // A little of its API is used only by the integration tests (tests/it/output.rs), which include
@@ -36,6 +37,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Serves the bench console: a web page to program, run, watch and read tests.
+    Console(console_cmd::ConsoleArgs),
     /// Fuzzy inference systems (MATLAB .fis files): evaluate, check, plot, benchmark.
     #[command(subcommand)]
     Fis(fis_cmd::FisCommand),
@@ -84,6 +87,7 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
+        Command::Console(a) => console_cmd::run(&a),
         Command::Fis(cmd) => fis_cmd::run(cmd),
         Command::Sim(cmd) => sim_cmd::run(cmd),
         Command::Rig(a) => rig_cmd::run(&a),

@@ -19,11 +19,12 @@ use absbench_link::{BenchLink, LinkError, SimLink, UdpLink};
 use absbench_rig::{End, Mode, RIG_CHANNELS, Rig, RigOptions, RigOutcome};
 use absbench_sim::metrics;
 use absbench_sim::sink::TraceFormat;
-use absbench_sim::{RunPlan, Scenario, StopReason};
+use absbench_sim::{RunPlan, Scenario, StopReason, TraceSink};
 use anyhow::{Context, bail};
 use clap::Args;
 use serde_json::{Map, Value, json};
 
+use crate::output::OutputDir;
 use crate::signals;
 use crate::sim_cmd::{
     FileSink, Outcome, Status, folder_name, prepare_out, run_warnings, summary_table,
@@ -60,7 +61,7 @@ pub struct RigArgs {
     pub force: bool,
 }
 
-fn connect(bench: &str, plan: &RunPlan) -> anyhow::Result<Box<dyn BenchLink>> {
+pub(crate) fn connect(bench: &str, plan: &RunPlan) -> anyhow::Result<Box<dyn BenchLink>> {
     if bench == "sim" {
         let link = SimLink::new(plan.bench.clone()).context("--bench sim")?;
         return Ok(Box::new(link));
@@ -103,54 +104,9 @@ pub fn run(a: &RigArgs) -> anyhow::Result<ExitCode> {
     };
     let rig = Rig::new(plan, link, options)
         .with_context(|| format!("{}: the test was not started", scenario.path.display()))?;
-    let mut o = Outcome::running(&scenario);
-    write_summary_with(&dir, &o, None)?;
-    let mut trace_file = FileSink::open_named(
-        &dir,
-        "trace",
-        TraceFormat::Csv,
-        &absbench_sim::sink::trace_channel_names(),
-    )?;
-    let mut rig_file = FileSink::open_named(&dir, "rig", TraceFormat::Csv, &RIG_CHANNELS)?;
-    let result = rig.run(&mut trace_file, &mut rig_file);
-    let sink_failed = result.sink_error.is_some();
-    let mut close_error = None;
-    if !sink_failed {
-        for f in [trace_file, rig_file] {
-            if let Err(e) = f.close() {
-                close_error.get_or_insert(format!("{e:#}"));
-            }
-        }
-    }
-    let (status, reason) = ended(&result, &o, a.max_overruns);
-    o.status = status;
-    o.error = reason;
-    o.at_s = result.at_s();
-    // A trace that could not be written (a full disk) stays under its `.partial` name.
-    let write_error = result
-        .sink_error
-        .as_ref()
-        .map(|e| format!("writing the trace: {e}"))
-        .or(close_error);
-    if let (Some(e), Status::Completed) = (write_error, o.status) {
-        o.status = Status::Failed;
-        o.error = Some(e);
-    }
-    o.summary = metrics::summarize(
-        &result.trace,
-        &scenario.metrics_config(),
-        &scenario.name,
-        scenario.controller_kind().name(),
-    );
-    o.warnings.extend(result.warnings.iter().cloned());
-    if !result.trace.is_empty() {
-        o.warnings.extend(run_warnings(&result.trace, &o.summary));
-    }
-    let extra = extra_keys(a, &result);
-    o.trace = result.trace;
-    write_summary_with(&dir, &o, Some(&extra))?;
+    let Recorded { outcome: o, timing } = record(rig, &scenario, &dir, &a.bench, None)?;
     print!("{}", summary_table(&o.summary));
-    print!("{}", result.timing.text());
+    print!("{timing}");
     for w in &o.warnings {
         eprintln!("warning: {w}");
     }
@@ -180,6 +136,112 @@ pub fn run(a: &RigArgs) -> anyhow::Result<ExitCode> {
     })
 }
 
+/// A test recorded in its folder.
+pub(crate) struct Recorded {
+    /// The run: status, reason, metrics, warnings, the trace in memory.
+    pub outcome: Outcome,
+    /// The timing report as text.
+    pub timing: String,
+}
+
+/// Runs `rig` and writes its folder as `absbench rig` does: `summary.json` (`running` first),
+/// `trace.csv` and `rig.csv` streamed while it goes, then the final summary with its status,
+/// the metrics, the warnings and the rig's timing and counters. The trace's rows are also handed
+/// to `tee` when given (a console's live view: its errors are ignored).
+///
+/// # Errors
+/// Only when the folder cannot be written at all (the summary itself); a test that ends early
+/// is an [`Outcome`] whose status says how.
+pub(crate) fn record(
+    rig: Rig,
+    scenario: &Scenario,
+    dir: &OutputDir,
+    bench: &str,
+    tee: Option<&mut (dyn TraceSink + Send)>,
+) -> anyhow::Result<Recorded> {
+    let max_overruns = rig.options().max_overruns;
+    let mut o = Outcome::running(scenario);
+    write_summary_with(dir, &o, None)?;
+    let mut trace_file = FileSink::open_named(
+        dir,
+        "trace",
+        TraceFormat::Csv,
+        &absbench_sim::sink::trace_channel_names(),
+    )?;
+    let mut rig_file = FileSink::open_named(dir, "rig", TraceFormat::Csv, &RIG_CHANNELS)?;
+    let result = match tee {
+        Some(t) => {
+            let mut both = Tee {
+                file: &mut trace_file,
+                tee: t,
+            };
+            rig.run(&mut both, &mut rig_file)
+        }
+        None => rig.run(&mut trace_file, &mut rig_file),
+    };
+    let sink_failed = result.sink_error.is_some();
+    let mut close_error = None;
+    if !sink_failed {
+        for f in [trace_file, rig_file] {
+            if let Err(e) = f.close() {
+                close_error.get_or_insert(format!("{e:#}"));
+            }
+        }
+    }
+    let (status, reason) = ended(&result, &o, max_overruns);
+    o.status = status;
+    o.error = reason;
+    o.at_s = result.at_s();
+    // A trace that could not be written (a full disk) stays under its `.partial` name.
+    let write_error = result
+        .sink_error
+        .as_ref()
+        .map(|e| format!("writing the trace: {e}"))
+        .or(close_error);
+    if let (Some(e), Status::Completed) = (write_error, o.status) {
+        o.status = Status::Failed;
+        o.error = Some(e);
+    }
+    o.summary = metrics::summarize(
+        &result.trace,
+        &scenario.metrics_config(),
+        &scenario.name,
+        scenario.controller_kind().name(),
+    );
+    o.warnings.extend(result.warnings.iter().cloned());
+    if !result.trace.is_empty() {
+        o.warnings.extend(run_warnings(&result.trace, &o.summary));
+    }
+    let extra = extra_keys(bench, max_overruns, &result);
+    let timing = result.timing.text();
+    o.trace = result.trace;
+    write_summary_with(dir, &o, Some(&extra))?;
+    Ok(Recorded { outcome: o, timing })
+}
+
+/// The trace file, and a second sink that gets the same rows (its errors ignored).
+struct Tee<'a> {
+    file: &'a mut FileSink,
+    tee: &'a mut (dyn TraceSink + Send),
+}
+
+impl TraceSink for Tee<'_> {
+    fn write_rows(&mut self, columns: &[&[f64]]) -> std::io::Result<()> {
+        let r = self.file.write_rows(columns);
+        let _ = self.tee.write_rows(columns);
+        r
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        let _ = self.tee.flush();
+        self.file.flush()
+    }
+
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.file.finish()
+    }
+}
+
 fn ended(r: &RigOutcome, o: &Outcome, max_overruns: u32) -> (Status, Option<String>) {
     let scenario = &o.scenario;
     let plan_period = scenario.control_period_s;
@@ -194,7 +256,7 @@ fn ended(r: &RigOutcome, o: &Outcome, max_overruns: u32) -> (Status, Option<Stri
     }
 }
 
-fn extra_keys(a: &RigArgs, r: &RigOutcome) -> Map<String, Value> {
+fn extra_keys(bench: &str, max_overruns: u32, r: &RigOutcome) -> Map<String, Value> {
     let mut m = Map::new();
     m.insert(
         "timing".to_owned(),
@@ -209,9 +271,9 @@ fn extra_keys(a: &RigArgs, r: &RigOutcome) -> Map<String, Value> {
     m.insert(
         "rig".to_owned(),
         json!({
-            "bench": a.bench,
+            "bench": bench,
             "mode": r.timing.mode,
-            "max_overruns": a.max_overruns,
+            "max_overruns": max_overruns,
             "rows": r.trace.len(),
             "channels_file": "rig.csv",
             "fault": fault,

@@ -123,6 +123,7 @@ pub(crate) fn run(
     max_rows: usize,
     trace_sink: &mut dyn TraceSink,
     rig_sink: &mut dyn TraceSink,
+    hand_every: Option<std::time::Duration>,
 ) -> Acquired {
     let mut out = Acquired {
         trace: Trace::reserved_for(max_rows),
@@ -130,6 +131,7 @@ pub(crate) fn run(
         sink_error: None,
     };
     let mut handed = 0;
+    let mut last_hand = std::time::Instant::now();
     loop {
         let done = shared.done.load(Ordering::Acquire);
         let mut got = 0;
@@ -151,7 +153,11 @@ pub(crate) fn run(
             got += 1;
         }
         let len = out.trace.len();
-        if out.sink_error.is_none() && (len - handed >= CHUNK_ROWS || (done && len > handed)) {
+        // Every CHUNK_ROWS rows (about 1 s), or sooner for a live view (`hand_every`).
+        let due = hand_every.is_some_and(|d| len > handed && last_hand.elapsed() >= d);
+        if out.sink_error.is_none() && (len - handed >= CHUNK_ROWS || (done && len > handed) || due)
+        {
+            last_hand = std::time::Instant::now();
             let r = trace_sink
                 .write_rows(&out.trace.columns_range(handed..len))
                 .and_then(|()| rig_sink.write_rows(&out.rig.columns_range(handed..len)));

@@ -95,6 +95,9 @@ pub struct RigOptions {
     /// A live view of the test (threads, supervisor, counters) for a console; the threads store
     /// into its atomics, without a lock or an allocation.
     pub monitor: Option<Arc<RigMonitor>>,
+    /// Hand the acquired rows to the sinks at least this often (a console's live view tees the
+    /// trace sink); default: in chunks of about 1 s of rows.
+    pub hand_every: Option<std::time::Duration>,
 }
 
 impl Default for RigOptions {
@@ -109,6 +112,7 @@ impl Default for RigOptions {
             alloc_probe: None,
             fail_safe: None,
             monitor: None,
+            hand_every: None,
         }
     }
 }
@@ -224,6 +228,12 @@ impl Rig {
         })
     }
 
+    /// The test's options.
+    #[must_use]
+    pub fn options(&self) -> &RigOptions {
+        &self.options
+    }
+
     /// The bench's description from the handshake.
     #[must_use]
     pub fn description(&self) -> &BenchDescription {
@@ -283,7 +293,14 @@ impl Rig {
             let shared = &shared;
             let acq = s.spawn(move || {
                 set_state(monitor, RigThread::Acquisition, ThreadState::Running);
-                let a = acquisition::run(shared, consumer, max_rows, trace_sink, rig_sink);
+                let a = acquisition::run(
+                    shared,
+                    consumer,
+                    max_rows,
+                    trace_sink,
+                    rig_sink,
+                    options.hand_every,
+                );
                 let st = if a.sink_error.is_some() {
                     ThreadState::Failed
                 } else {
