@@ -6,7 +6,9 @@ use std::sync::atomic::Ordering;
 
 use axum::body::Bytes;
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
-use axum::extract::{DefaultBodyLimit, FromRequest, FromRequestParts, Path, Query, Request, State};
+use axum::extract::{
+    DefaultBodyLimit, FromRequest, FromRequestParts, OriginalUri, Path, Query, Request, State,
+};
 use axum::http::request::Parts;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, Uri, header};
 use axum::middleware::{self, Next};
@@ -146,14 +148,14 @@ async fn auth(State(st): St, req: Request, next: Next) -> Response {
     }
 }
 
-async fn api_not_found(uri: Uri) -> ApiError {
+async fn api_not_found(OriginalUri(uri): OriginalUri) -> ApiError {
     ApiError::not_found(format!("no API endpoint {}", uri.path()))
 }
 
-async fn method_not_allowed(req: Request) -> ApiError {
+async fn method_not_allowed(OriginalUri(uri): OriginalUri, req: Request) -> ApiError {
     ApiError::new(
         StatusCode::METHOD_NOT_ALLOWED,
-        format!("{} is not allowed on {}", req.method(), req.uri().path()),
+        format!("{} is not allowed on {}", req.method(), uri.path()),
     )
 }
 

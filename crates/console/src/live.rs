@@ -171,7 +171,10 @@ impl Hub {
     pub fn new(lease_for: Duration) -> Hub {
         let (tx, _) = broadcast::channel(VIEWER_QUEUE);
         Hub {
-            state: Mutex::new(State::default()),
+            state: Mutex::new(State {
+                lease_shown: Some((false, None)),
+                ..State::default()
+            }),
             tx,
             lease_for,
         }
