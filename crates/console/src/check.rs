@@ -135,6 +135,12 @@ pub fn check_text(text: &str, path: &Path, runner: &dyn TestRunner, mode: RunMod
     }
 }
 
+/// Whether `text` parses as a scenario (file references checked first), whatever the bench says.
+#[must_use]
+pub fn parses(text: &str, path: &Path) -> bool {
+    file_references(text).is_empty() && Scenario::parse(text, path).is_ok()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -150,10 +156,4 @@ mod tests {
         assert_eq!(p[1].line, 7);
         assert!(file_references("[controller]\nroad_fis = \"road.fis\"\n").is_empty());
     }
-}
-
-/// Whether `text` parses as a scenario (file references checked first), whatever the bench says.
-#[must_use]
-pub fn parses(text: &str, path: &Path) -> bool {
-    file_references(text).is_empty() && Scenario::parse(text, path).is_ok()
 }

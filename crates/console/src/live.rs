@@ -461,7 +461,7 @@ pub fn decimate<T: Clone>(rows: &[T], max: usize) -> (Vec<T>, usize) {
     }
     let stride = rows.len().div_ceil(max - 1);
     let mut out: Vec<T> = rows.iter().step_by(stride).cloned().collect();
-    if (rows.len() - 1) % stride != 0
+    if !(rows.len() - 1).is_multiple_of(stride)
         && let Some(last) = rows.last()
     {
         out.push(last.clone());

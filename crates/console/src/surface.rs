@@ -13,13 +13,16 @@ pub const MAX_GRID: usize = 400;
 /// Default grid side.
 pub const DEFAULT_GRID: usize = 41;
 
-/// `(kind, description, [(role, file name, text)])` of every controller.
-#[must_use]
-pub fn controllers() -> Vec<(
+/// `(kind, description, [(role, file name, text)])` of a controller.
+pub type Controller = (
     &'static str,
     &'static str,
     Vec<(&'static str, &'static str, &'static str)>,
-)> {
+);
+
+/// Every controller.
+#[must_use]
+pub fn controllers() -> Vec<Controller> {
     let paper = vec![
         (
             "road-type",
