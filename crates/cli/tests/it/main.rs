@@ -1,5 +1,6 @@
 //! End-to-end tests of the `absbench` binary (one integration-test binary for the crate).
 
+mod console;
 mod fis;
 mod output;
 mod r13h;
