@@ -16,7 +16,9 @@ use std::process::{Command, Stdio};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use absbench_console::{AppState, Job, LiveTap, Refused, RunControls, RunEnd, RunMode, Store, TestRunner};
+use absbench_console::{
+    AppState, Job, LiveTap, Refused, RunControls, RunEnd, RunMode, Store, TestRunner,
+};
 use absbench_link::SimLink;
 use absbench_rig::{Rig, RigOptions};
 use absbench_sim::sink::NullSink;
@@ -52,9 +54,17 @@ impl TestRunner for Runner {
         Ok(())
     }
     fn start(&self, job: Job, mut live: LiveTap, controls: RunControls) -> Result<(), Refused> {
-        let link = SimLink::new(job.plan.bench.clone()).map_err(|e| Refused { message: e.to_string(), problems: vec![] })?;
-        let rig = Rig::new(job.plan.clone(), Box::new(link), options(Some(controls)))
-            .map_err(|e| Refused { message: e.to_string(), problems: vec![] })?;
+        let link = SimLink::new(job.plan.bench.clone()).map_err(|e| Refused {
+            message: e.to_string(),
+            problems: vec![],
+        })?;
+        let rig =
+            Rig::new(job.plan.clone(), Box::new(link), options(Some(controls))).map_err(|e| {
+                Refused {
+                    message: e.to_string(),
+                    problems: vec![],
+                }
+            })?;
         std::thread::spawn(move || {
             let o = rig.run(&mut live, &mut NullSink);
             live.finish(RunEnd {
@@ -69,7 +79,8 @@ impl TestRunner for Runner {
 }
 
 fn cpu_s() -> f64 {
-    let u = nix::sys::resource::getrusage(nix::sys::resource::UsageWho::RUSAGE_SELF).expect("getrusage");
+    let u = nix::sys::resource::getrusage(nix::sys::resource::UsageWho::RUSAGE_SELF)
+        .expect("getrusage");
     let t = |tv: nix::sys::time::TimeVal| tv.tv_sec() as f64 + tv.tv_usec() as f64 * 1e-6;
     t(u.user_time()) + t(u.system_time())
 }
@@ -84,7 +95,9 @@ fn http(port: u16, method: &str, path: &str, body: &str, headers: &str) -> Strin
     .unwrap();
     let mut out = String::new();
     s.read_to_string(&mut out).unwrap();
-    out.split_once("\r\n\r\n").map(|(_, b)| b.to_owned()).unwrap_or_default()
+    out.split_once("\r\n\r\n")
+        .map(|(_, b)| b.to_owned())
+        .unwrap_or_default()
 }
 
 /// (b): the rig alone. CPU s, wall s.
@@ -94,7 +107,12 @@ fn without_server(plan: &RunPlan) -> (f64, f64) {
     let (c0, t0) = (cpu_s(), Instant::now());
     let o = rig.run(&mut NullSink, &mut NullSink);
     let r = (cpu_s() - c0, t0.elapsed().as_secs_f64());
-    eprintln!("  (b) rig alone: {} rows, {:.2} s CPU over {:.2} s", o.trace.len(), r.0, r.1);
+    eprintln!(
+        "  (b) rig alone: {} rows, {:.2} s CPU over {:.2} s",
+        o.trace.len(),
+        r.0,
+        r.1
+    );
     r
 }
 
@@ -112,17 +130,30 @@ fn with_console(state: &Arc<AppState>, port: u16) -> (f64, f64) {
         .collect();
     let t = Instant::now();
     while state.hub.viewers() < VIEWERS {
-        assert!(t.elapsed() < Duration::from_secs(20), "the viewers did not connect");
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "the viewers did not connect"
+        );
         std::thread::sleep(Duration::from_millis(10));
     }
-    let lease: serde_json::Value = serde_json::from_str(&http(port, "POST", "/api/control", "{}", "")).unwrap();
+    let lease: serde_json::Value =
+        serde_json::from_str(&http(port, "POST", "/api/control", "{}", "")).unwrap();
     let lease = lease["lease"].as_str().unwrap().to_owned();
     let body = serde_json::json!({"text": SCENARIO, "mode": "realtime"}).to_string();
     let (c0, t0) = (cpu_s(), Instant::now());
-    let r = http(port, "POST", "/api/runs", &body, &format!("X-Absbench-Lease: {lease}\r\n"));
+    let r = http(
+        port,
+        "POST",
+        "/api/runs",
+        &body,
+        &format!("X-Absbench-Lease: {lease}\r\n"),
+    );
     assert!(r.contains("\"id\""), "{r}");
     while state.hub.live_run().is_some() {
-        assert!(t0.elapsed() < Duration::from_secs(60), "the run did not end");
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "the run did not end"
+        );
         std::thread::sleep(Duration::from_millis(5));
     }
     let res = (cpu_s() - c0, t0.elapsed().as_secs_f64());
@@ -137,21 +168,41 @@ fn with_console(state: &Arc<AppState>, port: u16) -> (f64, f64) {
         }
         rows.push(s.trim().to_owned());
     }
-    eprintln!("  (a) console + {VIEWERS} viewers: {:.2} s CPU over {:.2} s; rows per viewer: {}", res.0, res.1, rows.join(", "));
-    http(port, "DELETE", "/api/control", "", &format!("X-Absbench-Lease: {lease}\r\n"));
+    eprintln!(
+        "  (a) console + {VIEWERS} viewers: {:.2} s CPU over {:.2} s; rows per viewer: {}",
+        res.0,
+        res.1,
+        rows.join(", ")
+    );
+    http(
+        port,
+        "DELETE",
+        "/api/control",
+        "",
+        &format!("X-Absbench-Lease: {lease}\r\n"),
+    );
     res
 }
 
 /// A viewer process: reads the live messages until `end`; prints the rows it got.
 fn viewer(port: &str) {
-    let rt = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
     rt.block_on(async {
         use futures_util::StreamExt;
-        let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/api/live")).await.unwrap();
+        let (mut ws, _) =
+            tokio_tungstenite::connect_async(format!("ws://127.0.0.1:{port}/api/live"))
+                .await
+                .unwrap();
         let mut rows = 0usize;
         let t = Instant::now();
         while t.elapsed() < Duration::from_secs(90) {
-            let Ok(Some(Ok(m))) = tokio::time::timeout(Duration::from_secs(30), ws.next()).await else { break };
+            let Ok(Some(Ok(m))) = tokio::time::timeout(Duration::from_secs(30), ws.next()).await
+            else {
+                break;
+            };
             if let tokio_tungstenite::tungstenite::Message::Text(t) = m {
                 let v: serde_json::Value = serde_json::from_str(t.as_str()).unwrap();
                 if v["type"] == "rows" {
@@ -185,7 +236,13 @@ fn main() {
     let st = Arc::clone(&state);
     static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
     let server = std::thread::spawn(move || {
-        absbench_console::serve_blocking(format!("127.0.0.1:{port}").parse().unwrap(), st, &STOP, Duration::from_secs(5), |_| Ok(()))
+        absbench_console::serve_blocking(
+            format!("127.0.0.1:{port}").parse().unwrap(),
+            st,
+            &STOP,
+            Duration::from_secs(5),
+            |_| Ok(()),
+        )
     });
     std::thread::sleep(Duration::from_millis(300));
     let scenario = Scenario::parse(SCENARIO, std::path::Path::new("bench-10s.toml")).unwrap();
@@ -205,6 +262,10 @@ fn main() {
     println!(
         "console, 1 live run + {VIEWERS} viewers: the server uses {:.2} % of a core beyond the run (rounds: {})",
         shares[shares.len() - 1],
-        shares.iter().map(|s| format!("{s:.2} %")).collect::<Vec<_>>().join(", ")
+        shares
+            .iter()
+            .map(|s| format!("{s:.2} %"))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
 }

@@ -135,6 +135,17 @@ pub fn check_text(text: &str, path: &Path, runner: &dyn TestRunner, mode: RunMod
     }
 }
 
+/// The scenario of `text` when it parses and plans (file references checked first), whatever
+/// the bench says: what makes an embedded scenario an example.
+#[must_use]
+pub fn runnable(text: &str, path: &Path) -> Option<Scenario> {
+    if !file_references(text).is_empty() {
+        return None;
+    }
+    let s = Scenario::parse(text, path).ok()?;
+    RunPlan::new(&s).ok().map(|_| s)
+}
+
 /// Whether `text` parses as a scenario (file references checked first), whatever the bench says.
 #[must_use]
 pub fn parses(text: &str, path: &Path) -> bool {

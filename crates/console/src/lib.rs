@@ -127,8 +127,7 @@ impl AppState {
     ) -> Arc<AppState> {
         let base = store.unsaved_path();
         let examples = assets::examples(|text, _| {
-            let c = check::check_text(text, &base, runner.as_ref(), RunMode::Realtime);
-            c.ready.map(|(s, _)| (s.name, s.description))
+            check::runnable(text, &base).map(|s| (s.name, s.description))
         });
         Arc::new(AppState {
             runner,

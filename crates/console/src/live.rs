@@ -290,6 +290,11 @@ impl Hub {
         let Some(l) = s.run.as_mut() else {
             return;
         };
+        // Nothing goes out for a run whose start is not confirmed (a refused start is aborted,
+        // and its viewers never hear of it).
+        if l.info.status == "starting" {
+            return;
+        }
         if !l.pending.is_empty() {
             let rows = std::mem::take(&mut l.pending);
             let msg = json!({"type": "rows", "run_id": l.info.id, "rows": rows});
@@ -616,8 +621,21 @@ mod tests {
             t_end_s: 1.0,
             channels: LIVE_CHANNELS,
         };
+        hub.begin(info.clone(), 0.01).unwrap();
+        // A start refused: its tap dropped, the slot freed; the viewers hear nothing of it.
+        let (mut rx0, _) = hub.subscribe();
+        drop(hub.tap("r"));
+        hub.tick(4);
+        hub.abort("r");
+        hub.tick(8);
+        assert!(
+            rx0.try_recv().is_err(),
+            "nothing of a refused start goes out"
+        );
+        assert!(hub.is_idle());
         hub.begin(info, 0.01).unwrap();
         let mut tap = hub.tap("r");
+        hub.started("r");
         let n = absbench_sim::Channel::ALL.len();
         let t: Vec<f64> = (0..1000).map(|i| f64::from(i) * 1e-3).collect();
         let cols: Vec<Vec<f64>> = (0..n)
