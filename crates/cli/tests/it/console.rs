@@ -173,6 +173,7 @@ impl Console {
             std::thread::sleep(Duration::from_millis(20));
         }
         let _ = child.kill();
+        let _ = child.wait();
         panic!("the console did not exit within 20 s");
     }
 }
