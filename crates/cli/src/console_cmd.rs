@@ -204,7 +204,12 @@ pub fn run(a: &ConsoleArgs) -> anyhow::Result<ExitCode> {
     } else {
         // The bench's ranges, for the checks before a test (the link is dropped again).
         match absbench_link::UdpLink::connect(&a.bench, rig_cmd::CONNECT_TIMEOUT) {
-            Ok(link) => Some(absbench_link::BenchLink::description(&link).clone()),
+            Ok(mut link) => {
+                let d = absbench_link::BenchLink::description(&link).clone();
+                // Ends the session at once, so that the bench is free for the first test.
+                let _ = absbench_link::BenchLink::stop(&mut link);
+                Some(d)
+            }
             Err(e) => {
                 eprintln!(
                     "warning: --bench {}: {e}; tests are checked against its ranges when they start",

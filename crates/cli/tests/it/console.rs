@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
 
-use crate::util::{absbench, repo_root, run};
+use crate::util::{VirtualBench, absbench, repo_root, run};
 use crate::virtual_bench::REAL_TIME;
 
 fn serial() -> std::sync::MutexGuard<'static, ()> {
@@ -285,6 +285,50 @@ fn a_lockstep_run_equals_absbench_run_exactly() {
     let listed = c.get("/api/runs");
     assert_eq!(listed[0]["id"], id.as_str());
     assert_eq!(listed[0]["status"], "completed");
+}
+
+#[test]
+fn a_lockstep_run_on_a_virtual_bench_over_udp_equals_absbench_run() {
+    let _g = serial();
+    let s = repo_root().join("scenarios/paper/fig14-dry-wet.toml");
+    let bench = VirtualBench::spawn(&s, &["--lockstep"]);
+    let c = Console::spawn(&["--bench", &bench.url()]);
+    let info = c.get("/api/info");
+    assert_eq!(info["bench"], bench.url().as_str());
+    assert_eq!(
+        info["limits"]["initial_speed_mps"], 27.2,
+        "the ranges from the handshake"
+    );
+    // The bench's own initial speed is checked before anything moves.
+    let (st, v) = c.call(
+        "POST",
+        "/api/scenarios/validate",
+        Some(&json!({"text": fig14().replace("27.2", "20.0"), "mode": "lockstep"})),
+        &[],
+    );
+    assert_eq!(st, 200);
+    assert_eq!(v["ok"], false, "{v}");
+    assert!(
+        v["problems"][0]["message"]
+            .as_str()
+            .unwrap()
+            .contains("initial_speed_mps"),
+        "{v}"
+    );
+    let lease = c.lease("test");
+    let id = c.start(&lease, &fig14(), "lockstep");
+    let run = c.wait_end(&id, Duration::from_secs(120));
+    assert_eq!(run["summary"]["status"], "completed", "{}", run["summary"]);
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("offline");
+    let (ok, _, err) = run_offline(&out);
+    assert!(ok, "{err}");
+    let dir = c.data.join("runs").join(&id);
+    assert!(
+        std::fs::read(dir.join("trace.csv")).unwrap()
+            == std::fs::read(out.join("trace.csv")).unwrap(),
+        "trace.csv bit for bit over UDP"
+    );
 }
 
 fn run_offline(out: &Path) -> (bool, String, String) {
