@@ -234,8 +234,11 @@ pub fn run(a: &ConsoleArgs) -> anyhow::Result<ExitCode> {
     let r = absbench_console::serve_blocking(addr, state, signals::stop_flag(), DRAIN, |bound| {
         if let Some(p) = &port_file {
             let tmp = p.with_extension("tmp");
-            std::fs::write(&tmp, format!("{}\n", bound.port()))?;
-            std::fs::rename(&tmp, p)?;
+            std::fs::write(&tmp, format!("{}\n", bound.port()))
+                .and_then(|()| std::fs::rename(&tmp, p))
+                .map_err(|e| {
+                    std::io::Error::new(e.kind(), format!("--port-file {}: {e}", p.display()))
+                })?;
         }
         println!(
             "absbench console: serving http://{bound}/ (bench {}, data {data})",

@@ -221,7 +221,7 @@ pub enum ServeError {
         reason: String,
     },
     /// Any other I/O error.
-    #[error("{0}")]
+    #[error(transparent)]
     Io(#[from] std::io::Error),
 }
 

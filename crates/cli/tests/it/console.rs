@@ -555,6 +555,16 @@ fn bad_flags_and_a_busy_address_exit_2() {
         .arg(tmp.path().join("d")));
     assert_eq!(o.status.code(), Some(2));
     assert!(err.contains("--token"), "{err}");
+    let (o, _, err) = run(absbench()
+        .args(["console", "--listen", "127.0.0.1:0", "--data"])
+        .arg(tmp.path().join("d"))
+        .arg("--port-file")
+        .arg(tmp.path().join("missing/port")));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        err.contains("--port-file") && err.contains("missing/port"),
+        "{err}"
+    );
     let busy = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let addr = busy.local_addr().unwrap().to_string();
     let (o, _, err) = run(absbench()
