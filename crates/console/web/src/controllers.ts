@@ -261,9 +261,9 @@ export class Controllers {
       const depth = yr * Math.cos(el) + zz * Math.sin(el);
       return [sx, sy, depth];
     };
-    const scale = Math.min(w, hgt) * 0.95;
+    const scale = Math.min(w / 1.7, hgt / 1.6);
     const cx = w / 2;
-    const cy = hgt / 2 + 10;
+    const cy = hgt / 2 + 6;
     const P = (u: number, v: number, z: number) => {
       const [a, b, d] = proj(u, v, z);
       return [cx + a * scale, cy + b * scale * 0.9, d] as const;
@@ -283,7 +283,7 @@ export class Controllers {
         const pts = [P(u0, v0, z00), P(u1, v0, z10), P(u1, v1, z11), P(u0, v1, z01)];
         quads.push({ d: (pts[0][2] + pts[1][2] + pts[2][2] + pts[3][2]) / 4, pts, c: (z00 + z10 + z11 + z01) / 4 });
       }
-    quads.sort((a, b) => b.d - a.d);
+    quads.sort((a, b) => a.d - b.d);
     // floor box
     g.strokeStyle = "#3a4558";
     g.lineWidth = 1;

@@ -295,6 +295,7 @@ function unitOf(k: string): [number, string] {
   if (k.endsWith("_mps")) return [3.6, "km/h"];
   if (k.endsWith("_pa")) return [1e-5, "bar"];
   if (k.endsWith("_rad")) return [180 / Math.PI, "°"];
+  if (k.endsWith("period_s")) return [1000, "ms"];
   if (k.endsWith("_s")) return [1, "s"];
   if (k.endsWith("_m")) return [1, "m"];
   if (k.endsWith("_n")) return [1, "N"];
@@ -305,7 +306,7 @@ function unitOf(k: string): [number, string] {
 
 function prettyLimit(k: string, v: unknown): string {
   const [f, u] = unitOf(k);
-  const one = (x: unknown) => (typeof x === "number" ? fmtNum(x * f, 3).replace(/\.?0+$/, "") : fmtNum(x));
+  const one = (x: unknown) => (typeof x === "number" ? String(Number((x * f).toPrecision(4))) : fmtNum(x));
   if (Array.isArray(v) && v.length === 2) return `${one(v[0])} … ${one(v[1])} ${u}`.trim();
   if (v && typeof v === "object") {
     const o = v as Record<string, unknown>;

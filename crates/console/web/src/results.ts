@@ -175,19 +175,22 @@ const LABELS: Record<string, string> = {
 
 function renderSummary(s: Record<string, any>): HTMLElement {
   const wrap = h("div", { class: "summary-grid" });
-  const tbl = h("table", { class: "summary" });
-  const tb = h("tbody");
   const keys = Object.keys(s).filter((k) => s[k] === null || typeof s[k] !== "object");
   keys.sort((a, b) => (a in LABELS ? 0 : 1) - (b in LABELS ? 0 : 1));
-  for (const k of keys) {
-    tb.append(
-      h("tr", { "data-key": k, "data-value": String(s[k]) }, h("th", { text: LABELS[k] ?? k.replace(/_/g, " ") }), h("td", { class: "mono", text: fmtNum(s[k]) })),
-    );
+  const half = Math.ceil(keys.length / 2);
+  for (const part of [keys.slice(0, half), keys.slice(half)]) {
+    const tbl = h("table", { class: "summary" });
+    const tb = h("tbody");
+    for (const k of part)
+      tb.append(
+        h("tr", { "data-key": k, "data-value": String(s[k]) }, h("th", { text: LABELS[k] ?? k.replace(/_/g, " ") }), h("td", { class: "mono", text: fmtNum(s[k]) })),
+      );
+    tbl.append(tb);
+    wrap.append(tbl);
   }
-  tbl.append(tb);
-  wrap.append(tbl);
   if (Array.isArray(s.segments) && s.segments.length) {
     const seg = h("table", { class: "summary segments" });
+    wrap.append(h("h3", { class: "span", text: "segments" }));
     seg.append(
       h("thead", {}, h("tr", {}, ...["segment", "class", "from (s)", "slip p10", "p50", "p90", "µ/µ*", "road type ok"].map((t) => h("th", { text: t })))),
     );

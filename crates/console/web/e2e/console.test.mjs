@@ -1,0 +1,212 @@
+// Browser tests of the bench console: the real `absbench console`, Debian's Chromium headless.
+// Run with `node --test --test-concurrency=1 e2e/` (scripts/test-browser does it all).
+import { test, before, after } from "node:test";
+import assert from "node:assert/strict";
+import fs from "node:fs";
+import path from "node:path";
+import {
+  cliSummary,
+  launchBrowser,
+  livePoints,
+  newPage,
+  openConsole,
+  pickExample,
+  shot,
+  shownSummary,
+  startConsole,
+  takeControl,
+  until,
+} from "./harness.mjs";
+
+const FIG14 = "paper/fig14-dry-wet";
+const FIG14_FILE = "scenarios/paper/fig14-dry-wet.toml";
+const TEST_TIMEOUT = 120_000;
+
+let browser;
+let cli; // absbench run's summary of Fig. 14, computed once
+
+before(async () => {
+  browser = await launchBrowser();
+  cli = cliSummary(FIG14_FILE);
+});
+
+after(async () => {
+  await browser?.close();
+});
+
+/** Runs `body` with a fresh console server and page; kills the server at the end, whatever happens. */
+async function withConsole(body) {
+  const server = await startConsole();
+  const { context, page, errors } = await newPage(browser);
+  try {
+    await openConsole(page, server.url);
+    await body({ server, page, context, errors });
+  } catch (e) {
+    await shot(page, "failure-" + Date.now()).catch(() => {});
+    e.message += `\n--- console log ---\n${server.log.join("").slice(-3000)}`;
+    throw e;
+  } finally {
+    await context.close().catch(() => {});
+    await server.stop();
+  }
+}
+
+async function startRun(page, mode) {
+  await page.selectOption("#run-mode", mode);
+  await until("Start to be enabled", () => page.isEnabled("#btn-start"), 10_000);
+  await page.click("#btn-start");
+  await page.waitForSelector("#tab-live:not([hidden])", { timeout: 10_000 });
+}
+
+async function waitEnd(page, timeoutMs = 60_000) {
+  await page.waitForSelector("#end-box:not([hidden])", { timeout: timeoutMs });
+  return page.getAttribute("#end-box", "data-status");
+}
+
+test("a: pick Fig. 14, start it, live points arrive, the summary matches absbench run (real time, then lockstep)", { timeout: 2 * TEST_TIMEOUT }, async () => {
+  await withConsole(async ({ page, errors }) => {
+    await takeControl(page);
+    await pickExample(page, FIG14);
+    await shot(page, "a1-editor-fig14");
+
+    // real time
+    await startRun(page, "realtime");
+    const n1 = await until("live points", async () => ((await livePoints(page)) > 0 ? livePoints(page) : 0), 15_000);
+    await page.waitForTimeout(600);
+    const n2 = await livePoints(page);
+    assert.ok(n2 > n1, `the plotted series grow between two samples (${n1} then ${n2})`);
+    await shot(page, "a2-live-running");
+    assert.equal(await waitEnd(page), "completed");
+    await shot(page, "a3-live-ended");
+    const rt = await shownSummary(page);
+    const d = Number(rt.stopping_distance_m);
+    const u = Number(rt.adhesion_utilization);
+    assert.ok(Number.isFinite(d), `stopping distance shown (${rt.stopping_distance_m})`);
+    assert.ok(Math.abs(d - cli.stopping_distance_m) <= 0.02 * cli.stopping_distance_m, `real time stopping distance ${d} vs absbench run ${cli.stopping_distance_m} (2 %)`);
+    assert.ok(Math.abs(u - cli.adhesion_utilization) <= 0.02, `real time adhesion utilisation ${u} vs ${cli.adhesion_utilization} (0.02)`);
+
+    // lockstep: exactly the offline run
+    await startRun(page, "lockstep");
+    assert.equal(await waitEnd(page), "completed");
+    await until("the lockstep run's summary", async () => (await page.getAttribute("#end-box", "data-run-id")) !== null, 5_000);
+    const ls = await shownSummary(page);
+    assert.equal(Number(ls.stopping_distance_m), cli.stopping_distance_m, "lockstep stopping distance is exactly absbench run's");
+    assert.equal(Number(ls.adhesion_utilization), cli.adhesion_utilization, "lockstep adhesion utilisation is exactly absbench run's");
+    await shot(page, "a4-lockstep-ended");
+
+    // the other tabs, for the screenshots
+    await page.click('[data-tab="results"]');
+    await page.waitForSelector("#runs-body tr[data-run-id]", { timeout: 10_000 });
+    await page.click("#runs-body tr[data-run-id]");
+    await until("the run's plots", async () => Number(await page.getAttribute("#result-plots", "data-points")) > 0, 15_000);
+    const ids = await page.$$eval("#runs-body tr[data-run-id]", (rs) => rs.map((r) => r.dataset.runId));
+    assert.equal(ids.length, 2, "both runs listed");
+    await page.selectOption("#overlay-select", ids[1]);
+    await until("the overlay", async () => (await page.getAttribute("#result-plots", "data-overlay")) === ids[1], 15_000);
+    await shot(page, "a5-results-overlay", true);
+    await page.click('[data-tab="controllers"]');
+    await until("a control surface", async () => (await page.getAttribute("#surface", "data-drawn")) === "1", 15_000);
+    await shot(page, "a6-controllers-heatmap");
+    await page.selectOption("#ctl-view", "mesh");
+    await shot(page, "a7-controllers-mesh");
+    assert.deepEqual(errors, [], "no errors in the page");
+  });
+});
+
+test("b: an invalid value is shown at its line, Start disabled", { timeout: TEST_TIMEOUT }, async () => {
+  await withConsole(async ({ page }) => {
+    await takeControl(page);
+    await pickExample(page, FIG14);
+    assert.ok(await page.isEnabled("#btn-start"), "Start enabled for the valid example");
+    const text = await page.inputValue("#scenario-text");
+    const lines = text.split("\n");
+    const k = lines.findIndex((l) => l.startsWith("initial_speed_mps"));
+    assert.ok(k >= 0, "the example sets initial_speed_mps");
+    lines[k] = "initial_speed_mps = -27.2";
+    await page.fill("#scenario-text", lines.join("\n"));
+    await page.waitForSelector("#validate-state[data-state='error']", { timeout: 10_000 });
+    const line = k + 1;
+    const item = await page.waitForSelector(`#problems li.problem.error[data-line="${line}"]`, { timeout: 5_000 });
+    const msg = await item.textContent();
+    assert.match(msg, /initial_speed_mps|speed/i, `the message names the value: ${msg}`);
+    assert.ok(await page.$(`.code-gutter .mark-error[data-line="${line}"]`), "the line is marked in the gutter");
+    assert.ok(await page.$(`.line-mark.error[data-line="${line}"]`), "the line is marked in the text");
+    assert.equal(await page.isEnabled("#btn-start"), false, "Start disabled while there is an error");
+    assert.match(await page.textContent("#start-why"), /error/);
+    await shot(page, "b1-invalid-speed");
+    // clicking the message puts the caret on the line
+    await item.click();
+    // fixing it enables Start again
+    lines[k] = "initial_speed_mps = 27.2";
+    await page.fill("#scenario-text", lines.join("\n"));
+    await page.waitForSelector("#validate-state[data-state='ok']", { timeout: 10_000 });
+    await until("Start enabled again", () => page.isEnabled("#btn-start"), 5_000);
+  });
+});
+
+test("c: Stop mid-run ends it fail-safe, and its data is listed in Results with its trace", { timeout: TEST_TIMEOUT }, async () => {
+  await withConsole(async ({ page, server }) => {
+    await takeControl(page);
+    await pickExample(page, FIG14);
+    await startRun(page, "realtime");
+    await until("live points", async () => (await livePoints(page)) > 20, 15_000);
+    await until("Stop enabled", () => page.isEnabled("#btn-stop"), 5_000);
+    await shot(page, "c1-before-stop");
+    await page.click("#btn-stop");
+    assert.equal(await waitEnd(page, 20_000), "fail-safe");
+    const id = await page.getAttribute("#end-box", "data-run-id");
+    await shot(page, "c2-stopped-fail-safe");
+    await page.click('[data-tab="results"]');
+    const row = await page.waitForSelector(`#runs-body tr[data-run-id="${id}"]`, { timeout: 10_000 });
+    assert.match(await row.textContent(), /fail-safe/);
+    await row.click();
+    await until("the stopped run's plots", async () => Number(await page.getAttribute("#result-plots", "data-points")) > 0, 15_000);
+    const files = await page.$$eval("#downloads a", (as) => as.map((a) => a.textContent));
+    assert.ok(files.some((f) => f.includes("trace.csv")), `trace.csv offered for download (${files})`);
+    assert.equal(await page.getAttribute('#summary tr[data-key="status"]', "data-value"), "fail-safe");
+    assert.ok(fs.existsSync(path.join(server.data, "runs", id, "trace.csv")), "the trace is kept under --data");
+    await shot(page, "c3-results-stopped", true);
+  });
+});
+
+test("d: reloading the page during a run resumes the live view", { timeout: TEST_TIMEOUT }, async () => {
+  await withConsole(async ({ page }) => {
+    await takeControl(page);
+    await pickExample(page, FIG14);
+    await startRun(page, "realtime");
+    await until("live points", async () => (await livePoints(page)) > 20, 15_000);
+    await page.reload({ timeout: 20_000 });
+    await page.waitForSelector("body[data-ready='1']", { timeout: 20_000 });
+    const n1 = await until("live points right after the reload", async () => livePoints(page), 3_000, 50);
+    await page.waitForTimeout(500);
+    const n2 = await livePoints(page);
+    const ended = await page.isVisible("#end-box");
+    assert.ok(n2 > n1 || ended, `the series grow after the reload (${n1} then ${n2})`);
+    await shot(page, "d1-after-reload");
+    assert.equal(await page.getAttribute("#control-state", "data-state"), "mine", "the lease survives the reload");
+    await waitEnd(page);
+  });
+});
+
+test("e: a second console cannot take control while the first holds it", { timeout: TEST_TIMEOUT }, async () => {
+  await withConsole(async ({ page, server }) => {
+    await takeControl(page);
+    const second = await newPage(browser);
+    try {
+      await openConsole(second.page, server.url);
+      await second.page.click("#btn-control");
+      await second.page.waitForSelector("#control-state[data-state='other']", { timeout: 10_000 });
+      assert.equal(await second.page.textContent("#control-state"), "watching: controlled by another console");
+      const t = await second.page.waitForSelector(".toast", { timeout: 5_000 });
+      assert.match(await t.textContent(), /controlled by another console/);
+      await pickExample(second.page, FIG14);
+      assert.equal(await second.page.isEnabled("#btn-start"), false, "the watcher cannot start");
+      await shot(second.page, "e1-second-console-watching");
+      // the first still controls
+      await page.waitForTimeout(3500);
+      assert.equal(await page.getAttribute("#control-state", "data-state"), "mine");
+    } finally {
+      await second.context.close();
+    }
+  });
+});
