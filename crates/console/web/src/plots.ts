@@ -137,6 +137,15 @@ export class PlotGrid {
         series,
         cursor: { sync: { key: this.sync.key }, drag: { x: true, y: false } },
         legend: { live: true },
+        hooks: {
+          // With the cursor off the plot, the legend shows the newest values.
+          draw: [
+            (u) => {
+              const n = u.data[0]?.length ?? 0;
+              if (n > 0 && !(u.cursor.left !== undefined && u.cursor.left >= 0)) u.setLegend({ idx: n - 1 });
+            },
+          ],
+        },
         scales: { x: { time: false }, y: p.spec.range ? { range: p.spec.range } : {} },
         axes: [
           { ...AXIS, label: "time (s)", labelSize: 18, labelFont: AXIS.font },

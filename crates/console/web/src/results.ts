@@ -173,6 +173,22 @@ const LABELS: Record<string, string> = {
   pressure_cycles_per_s: "pressure cycles (1/s)",
 };
 
+const UNITS: [string, string][] = [
+  ["_mps2", "m/s²"],
+  ["_mps", "m/s"],
+  ["_pa", "Pa"],
+  ["_per_s", "1/s"],
+  ["_s", "s"],
+  ["_m", "m"],
+  ["_n", "N"],
+];
+
+/** `wheel_lock_time_raw_s` → "wheel lock time raw (s)". */
+function label(k: string): string {
+  for (const [suf, unit] of UNITS) if (k.endsWith(suf)) return `${k.slice(0, -suf.length).replace(/_/g, " ")} (${unit})`;
+  return k.replace(/_/g, " ");
+}
+
 function renderSummary(s: Record<string, any>): HTMLElement {
   const wrap = h("div", { class: "summary-grid" });
   const keys = Object.keys(s).filter((k) => s[k] === null || typeof s[k] !== "object");
@@ -183,7 +199,7 @@ function renderSummary(s: Record<string, any>): HTMLElement {
     const tb = h("tbody");
     for (const k of part)
       tb.append(
-        h("tr", { "data-key": k, "data-value": String(s[k]) }, h("th", { text: LABELS[k] ?? k.replace(/_/g, " ") }), h("td", { class: "mono", text: fmtNum(s[k]) })),
+        h("tr", { "data-key": k, "data-value": String(s[k]) }, h("th", { text: LABELS[k] ?? label(k) }), h("td", { class: "mono", text: fmtNum(s[k]) })),
       );
     tbl.append(tb);
     wrap.append(tbl);
