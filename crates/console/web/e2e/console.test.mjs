@@ -58,8 +58,14 @@ async function startRun(page, mode) {
   await page.waitForSelector("#tab-live:not([hidden])", { timeout: 10_000 });
 }
 
-async function waitEnd(page, timeoutMs = 60_000) {
-  await page.waitForSelector("#end-box:not([hidden])", { timeout: timeoutMs });
+/** Waits for the end of a run other than `notId` (the previous run's end box may still be shown). */
+async function waitEnd(page, notId = null, timeoutMs = 60_000) {
+  await until(
+    "the end of the run",
+    async () => (await page.isVisible("#end-box")) && (await page.getAttribute("#end-box", "data-run-id")) !== notId,
+    timeoutMs,
+    100,
+  );
   return page.getAttribute("#end-box", "data-status");
 }
 
@@ -86,9 +92,9 @@ test("a: pick Fig. 14, start it, live points arrive, the summary matches absbenc
     assert.ok(Math.abs(u - cli.adhesion_utilization) <= 0.02, `real time adhesion utilisation ${u} vs ${cli.adhesion_utilization} (0.02)`);
 
     // lockstep: exactly the offline run
+    const firstId = await page.getAttribute("#end-box", "data-run-id");
     await startRun(page, "lockstep");
-    assert.equal(await waitEnd(page), "completed");
-    await until("the lockstep run's summary", async () => (await page.getAttribute("#end-box", "data-run-id")) !== null, 5_000);
+    assert.equal(await waitEnd(page, firstId), "completed");
     const ls = await shownSummary(page);
     assert.equal(Number(ls.stopping_distance_m), cli.stopping_distance_m, "lockstep stopping distance is exactly absbench run's");
     assert.equal(Number(ls.adhesion_utilization), cli.adhesion_utilization, "lockstep adhesion utilisation is exactly absbench run's");
@@ -153,7 +159,7 @@ test("c: Stop mid-run ends it fail-safe, and its data is listed in Results with 
     await until("Stop enabled", () => page.isEnabled("#btn-stop"), 5_000);
     await shot(page, "c1-before-stop");
     await page.click("#btn-stop");
-    assert.equal(await waitEnd(page, 20_000), "fail-safe");
+    assert.equal(await waitEnd(page, null, 20_000), "fail-safe");
     const id = await page.getAttribute("#end-box", "data-run-id");
     await shot(page, "c2-stopped-fail-safe");
     await page.click('[data-tab="results"]');

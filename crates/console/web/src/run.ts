@@ -191,6 +191,7 @@ export class RunPanel {
         body: { text: this.editor.text(), name: this.editor.runName(), mode },
       });
       toast(`Started ${r.id}`, "ok");
+      $("#end-box").hidden = true;
       this.goLive();
     } catch (e) {
       if (e instanceof ApiError && e.body && Array.isArray(e.body.problems) && e.body.problems.length) this.editor.showProblems(e.body.problems);
@@ -328,7 +329,8 @@ export class RunPanel {
       this.lastStatus = null;
       $("#end-box").hidden = true;
       $("#faults").replaceChildren();
-      if (fresh) this.goLive();
+      // the console in control follows its run; a watcher stays where it is (the run bar shows it)
+      if (fresh && this.control === "mine") this.goLive();
     }
     this.renderStatus();
     this.renderRun();
