@@ -90,7 +90,7 @@ export class Editor {
           groups.set(dir, g);
           sel.append(g);
         }
-        g.append(h("option", { value: ex.name, text: ex.name.split("/").pop() + (ex.title ? ` — ${ex.title}` : "") }));
+        g.append(h("option", { value: ex.name, text: ex.name.split("/").pop() + (ex.title && ex.title !== ex.name.split("/").pop() ? ` — ${ex.title}` : "") }));
       }
     } catch (e) {
       setError($("#editor-error"), "Examples: " + errMsg(e));

@@ -125,7 +125,7 @@ export class PlotGrid {
       if (overlay)
         for (const s of p.spec.series)
           series.push({
-            label: `${s.label} (${overlay})`,
+            label: `${s.label} ②`,
             stroke: s.color + "88",
             width: 1,
             dash: [3, 3],

@@ -146,6 +146,7 @@ export class Results {
     this.pendingDraw = false;
     if (!this.plots) this.plots = new PlotGrid($("#result-plots"));
     const ov = this.overlay && this.overlayCols ? { label: this.overlay, cols: this.overlayCols } : undefined;
+    $("#overlay-note").textContent = ov ? `② dashed, faded: ${ov.label}` : "";
     this.plots.setColumns(this.mainCols, ov);
     const el = $("#result-plots");
     el.dataset.points = String(this.plots.points());
@@ -192,7 +193,9 @@ function label(k: string): string {
 function renderSummary(s: Record<string, any>): HTMLElement {
   const wrap = h("div", { class: "summary-grid" });
   const keys = Object.keys(s).filter((k) => s[k] === null || typeof s[k] !== "object");
-  keys.sort((a, b) => (a in LABELS ? 0 : 1) - (b in LABELS ? 0 : 1));
+  const order = Object.keys(LABELS);
+  const rank = (k: string) => (order.indexOf(k) >= 0 ? order.indexOf(k) : order.length);
+  keys.sort((a, b) => rank(a) - rank(b) || a.localeCompare(b));
   const half = Math.ceil(keys.length / 2);
   for (const part of [keys.slice(0, half), keys.slice(half)]) {
     const tbl = h("table", { class: "summary" });
@@ -224,11 +227,20 @@ function renderSummary(s: Record<string, any>): HTMLElement {
     seg.append(sb);
     wrap.append(seg);
   }
-  for (const k of ["warnings", "timing"]) {
-    const v = s[k];
-    if (v && typeof v === "object" && (Array.isArray(v) ? v.length : Object.keys(v).length)) {
-      wrap.append(h("h3", { text: k }), h("pre", { class: "mono small pre", text: JSON.stringify(v, null, 2) }));
-    }
+  const warnings = s.warnings;
+  if (Array.isArray(warnings) && warnings.length) {
+    wrap.append(h("h3", { class: "span", text: "warnings" }));
+    const ul = h("ul", { class: "warnings span" });
+    for (const w of warnings) ul.append(h("li", { text: typeof w === "string" ? w : JSON.stringify(w) }));
+    wrap.append(ul);
+  }
+  const timing = s.timing;
+  if (timing && typeof timing === "object" && Object.keys(timing).length) {
+    wrap.append(h("h3", { class: "span", text: "timing" }));
+    const dl = h("dl", { class: "kv timing span" });
+    for (const [k, v] of Object.entries(timing as Record<string, unknown>))
+      dl.append(h("dt", { text: k.replace(/_/g, " ") }), h("dd", { class: "mono", text: v !== null && typeof v === "object" ? JSON.stringify(v) : fmtNum(v) }));
+    wrap.append(dl);
   }
   return wrap;
 }

@@ -118,7 +118,7 @@ export class RunPanel {
         this.dropLease();
         this.setControl("other", e.message);
         if (had) toast("Control lost: " + e.message);
-        else if (byUser) toast(e.message, "info");
+        else if (byUser) toast(e.message, "warn");
       } else {
         // The server did not answer: keep the lease and try again (it lapses on the server after 10 s).
         toast("Control: " + errMsg(e));

@@ -34,7 +34,7 @@ export function setError(box: HTMLElement, msg: string | null): void {
 }
 
 /** A short notice in the corner (errors stay until closed, the others fade). */
-export function toast(msg: string, kind: "error" | "info" | "ok" = "error"): void {
+export function toast(msg: string, kind: "error" | "warn" | "info" | "ok" = "error"): void {
   const area = document.getElementById("toasts");
   if (!area) return;
   const t = h("div", { class: `toast ${kind}`, role: kind === "error" ? "alert" : "status" }, h("span", { text: msg }));
@@ -43,7 +43,7 @@ export function toast(msg: string, kind: "error" | "info" | "ok" = "error"): voi
   t.append(close);
   area.append(t);
   while (area.children.length > 5) area.firstElementChild?.remove();
-  if (kind !== "error") setTimeout(() => t.remove(), 4000);
+  if (kind === "info" || kind === "ok") setTimeout(() => t.remove(), 4000);
 }
 
 export function errMsg(e: unknown): string {
