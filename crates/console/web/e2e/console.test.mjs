@@ -35,11 +35,11 @@ after(async () => {
 });
 
 /** Runs `body` with a fresh console server and page; kills the server at the end, whatever happens. */
-async function withConsole(body) {
-  const server = await startConsole();
-  const { context, page, errors } = await newPage(browser);
+async function withConsole(body, { args = [], open = true, viewport } = {}) {
+  const server = await startConsole(args);
+  const { context, page, errors } = await newPage(browser, viewport);
   try {
-    await openConsole(page, server.url);
+    if (open) await openConsole(page, server.url);
     await body({ server, page, context, errors });
   } catch (e) {
     await shot(page, "failure-" + Date.now()).catch(() => {});
@@ -86,6 +86,12 @@ test("a: pick Fig. 14, start it, live points arrive, the summary matches absbenc
         await page.waitForTimeout(600);
         const n2 = await livePoints(page);
         assert.ok(n2 > n1, `the plotted series grow between two samples (${n1} then ${n2})`);
+        // redraws per second while rows arrive (the server sends ~20 messages a second)
+        const f0 = await page.evaluate(() => window.__absbench.run.frames);
+        await page.waitForTimeout(1000);
+        const fps = (await page.evaluate(() => window.__absbench.run.frames)) - f0;
+        console.log(`live redraws: ${fps} per second`);
+        assert.ok(fps >= 20, `the live plots redraw at 20 frames/s or more (${fps} in 1 s)`);
         await shot(page, "a2-live-running");
       }
       assert.equal(await waitEnd(page, prevId), "completed");
@@ -229,4 +235,53 @@ test("e: a second console cannot take control while the first holds it", { timeo
       await second.context.close();
     }
   });
+});
+
+test("f: with --token the page needs ?token=, keeps it out of the address bar, and sends it", { timeout: TEST_TIMEOUT }, async () => {
+  const token = "e2e-secret-token";
+  await withConsole(
+    async ({ page, server }) => {
+      // without the token: every call is refused, and the page says what to do
+      await page.goto(server.url, { timeout: 20_000 });
+      const t = await page.waitForSelector(".toast.error", { timeout: 10_000 });
+      assert.match(await t.textContent(), /token/i);
+      assert.match(await page.textContent("#bench-label"), /not reachable/);
+      await shot(page, "f1-token-missing");
+      // with it: the page works (API and WebSocket) and the token leaves the address bar
+      await openConsole(page, `${server.url}?token=${token}`);
+      assert.ok(!page.url().includes(token), `the token is not left in the address bar (${page.url()})`);
+      await takeControl(page);
+      await pickExample(page, FIG14);
+      const href = await page.evaluate(() => location.href);
+      assert.ok(!href.includes("token"), href);
+    },
+    { args: ["--token", token], open: false },
+  );
+});
+
+test("g: when the server goes away the page says so, and API errors are shown", { timeout: TEST_TIMEOUT }, async () => {
+  await withConsole(async ({ page, server }) => {
+    await pickExample(page, FIG14);
+    await server.stop();
+    await page.waitForSelector("#conn[data-state='down']", { timeout: 10_000 });
+    assert.match(await page.textContent("#conn"), /disconnected/);
+    await page.click('[data-tab="results"]');
+    await page.click("#btn-runs-refresh");
+    await page.waitForSelector("#results-error:not([hidden])", { timeout: 10_000 });
+    assert.match(await page.textContent("#results-error"), /cannot reach the console server/);
+    await shot(page, "g1-server-gone");
+  });
+});
+
+test("h: a narrow window (tablet, portrait) stacks the panels", { timeout: TEST_TIMEOUT }, async () => {
+  await withConsole(
+    async ({ page }) => {
+      await takeControl(page);
+      await pickExample(page, FIG14);
+      const w = await page.evaluate(() => document.documentElement.scrollWidth);
+      assert.ok(w <= 800, `no horizontal scrolling at 800 px (page is ${w} px wide)`);
+      await shot(page, "h1-narrow-editor", true);
+    },
+    { viewport: { width: 800, height: 1000 } },
+  );
 });

@@ -169,6 +169,12 @@ export class PlotGrid {
     }
   }
 
+  /** Sets the time axis of every plot to [min, max] s (the live view scrolls with the bench time). */
+  setTimeRange(min: number, max: number): void {
+    if (!(max > min)) return;
+    for (const p of this.plots) p.u?.setScale("x", { min, max });
+  }
+
   /** Number of points in the first plot (for the page's own status and the tests). */
   points(): number {
     const u = this.plots[0].u;

@@ -68,6 +68,11 @@ export class Results {
     ov.replaceChildren(h("option", { value: "", text: "none" }));
     for (const r of this.runs) if (r.id !== this.selected) ov.append(h("option", { value: r.id, text: r.id }));
     ov.value = this.overlay && this.overlay !== this.selected && this.runs.some((r) => r.id === this.overlay) ? this.overlay : "";
+    // Nothing chosen yet: show the newest run.
+    if (this.selected === null && this.runs.length > 0) {
+      await this.select(this.runs[0].id);
+      return;
+    }
     // A run that was still running when first read: read it again now that it may have ended.
     if (this.selected && this.runs.some((r) => r.id === this.selected)) {
       const r = this.runs.find((x) => x.id === this.selected)!;

@@ -47,6 +47,8 @@ export class RunPanel {
   store = new LiveStore(5000);
   private plots: PlotGrid;
   private drawn = -1;
+  private lastDrawMs = 0;
+  private lastRowsMs = 0;
   private liveVisible = false;
   private starting = false;
   private stopping = false;
@@ -281,7 +283,10 @@ export class RunPanel {
         this.renderRun();
         break;
       case "rows":
-        if (this.store.runId === m.run_id) this.store.append(m.rows ?? []);
+        if (this.store.runId === m.run_id) {
+          this.store.append(m.rows ?? []);
+          this.lastRowsMs = performance.now();
+        }
         break;
       case "status":
         if (this.run && this.run.id === m.run_id) {
@@ -439,17 +444,34 @@ export class RunPanel {
     );
   }
 
-  /** One animation frame: redraws the live plots when rows arrived since the last frame. */
+  /**
+   * One animation frame. New rows: the plots get the new data. During a real-time run the time axis
+   * also scrolls between two messages (the bench time goes on at 1 s per s; at most 100 ms past the
+   * newest row), at up to ~30 frames/s, so the view moves smoothly although rows come ~20 times a second.
+   */
   private draw(): void {
-    if (!this.liveVisible || this.store.version === this.drawn) return;
-    this.drawn = this.store.version;
-    this.plots.setColumns(this.store.cols);
+    if (!this.liveVisible) return;
+    const now = performance.now();
+    const live = this.run !== null && !isEnded(this.run.status);
+    const scrolling = live && this.run!.mode === "realtime" && this.store.length() > 1;
+    const fresh = this.store.version !== this.drawn;
+    if (!fresh && !(scrolling && now - this.lastDrawMs >= 30)) return;
+    this.lastDrawMs = now;
+    if (fresh) {
+      this.drawn = this.store.version;
+      this.plots.setColumns(this.store.cols);
+      const el = $("#live-plots");
+      el.dataset.points = String(this.plots.points());
+      el.dataset.runId = this.store.runId ?? "";
+      this.renderReadouts();
+      if (live) this.renderRun();
+    }
+    if (scrolling) {
+      const t = this.store.cols["t_s"];
+      const ahead = Math.min(0.1, Math.max(0, (now - this.lastRowsMs) / 1000));
+      this.plots.setTimeRange(t[0], t[t.length - 1] + ahead);
+    }
     this.frames++;
-    const el = $("#live-plots");
-    el.dataset.points = String(this.plots.points());
-    el.dataset.runId = this.store.runId ?? "";
-    this.renderReadouts();
-    if (this.run && !isEnded(this.run.status)) this.renderRun();
   }
 }
 
