@@ -96,10 +96,20 @@ export const CHROMIUM_ARGS = [
   "--disable-sync",
 ];
 
-/** Launches Debian's Chromium (playwright-core makes a fresh --user-data-dir for each launch). */
+/**
+ * Launches Debian's Chromium (playwright-core makes a fresh --user-data-dir for each launch). On this
+ * 2-core test machine the browser shares the cores with the bench's real-time threads, so it runs
+ * at a lower priority (`nice -n 10`, through a small wrapper script) when `nice` is there.
+ */
 export async function launchBrowser() {
   if (!fs.existsSync(chromiumPath)) throw new Error(`${chromiumPath} is missing (apt-get install chromium, or scripts/test-browser)`);
-  return chromium.launch({ executablePath: chromiumPath, headless: true, args: CHROMIUM_ARGS, timeout: 30_000 });
+  let exe = chromiumPath;
+  const nice = ["/usr/bin/nice", "/bin/nice"].find((p) => fs.existsSync(p));
+  if (nice) {
+    exe = path.join(tmpDir("chromium"), "chromium-nice");
+    fs.writeFileSync(exe, `#!/bin/sh\nexec ${nice} -n 10 ${chromiumPath} "$@"\n`, { mode: 0o755 });
+  }
+  return chromium.launch({ executablePath: exe, headless: true, args: CHROMIUM_ARGS, timeout: 30_000 });
 }
 
 /** A page with a desktop-sized viewport; page errors and console errors are collected. */
