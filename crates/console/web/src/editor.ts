@@ -288,10 +288,12 @@ export class Editor {
 
 /** `max_speed_mps` → "max speed" (the unit goes with the value). */
 function prettyKey(k: string): string {
-  return k.replace(/_(rad_per_s|n_per_s|m_per_s|mps2|mps|pa|s|m|n|nm|rad|kg|hz)$/, "").replace(/_/g, " ");
+  return k.replace(/_(pa_per_v|rad_per_s|n_per_s|m_per_s|mps2|v|mps|pa|s|m|n|nm|rad|kg|hz)$/, "").replace(/_/g, " ");
 }
 
 function unitOf(k: string): [number, string] {
+  if (k.endsWith("_pa_per_v")) return [1e-5, "bar/V"];
+  if (k.endsWith("_v")) return [1, "V"];
   if (k.endsWith("_rad_per_s")) return [180 / Math.PI, "°/s"];
   if (k.endsWith("_n_per_s")) return [1, "N/s"];
   if (k.endsWith("_m_per_s")) return [1, "m/s"];

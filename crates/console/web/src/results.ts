@@ -244,7 +244,7 @@ function renderSummary(s: Record<string, any>): HTMLElement {
     wrap.append(h("h3", { class: "span", text: "timing" }));
     const dl = h("dl", { class: "kv timing span" });
     for (const [k, v] of Object.entries(timing as Record<string, unknown>))
-      dl.append(h("dt", { text: k.replace(/_/g, " ") }), h("dd", { class: "mono", text: v !== null && typeof v === "object" ? JSON.stringify(v) : fmtNum(v) }));
+      dl.append(h("dt", { text: label(k).replace(/ \(us\)$/, " (µs)").replace(/ us$/, " (µs)") }), h("dd", { class: "mono", text: v !== null && typeof v === "object" ? JSON.stringify(v) : fmtNum(v) }));
     wrap.append(dl);
   }
   return wrap;
