@@ -66,6 +66,10 @@ export class RunPanel {
     window.addEventListener("keydown", (e) => {
       if (e.key === "Escape" && !($("#btn-stop") as HTMLButtonElement).disabled) this.stopRun();
     });
+    // A hidden tab's timers are throttled by the browser: renew at once when it is shown again.
+    document.addEventListener("visibilitychange", () => {
+      if (document.visibilityState === "visible" && this.lease) this.take(false);
+    });
     const mode = sessionStorage.getItem("absbench.mode");
     if (mode) ($("#run-mode") as HTMLSelectElement).value = mode;
     $("#run-mode").addEventListener("change", () => sessionStorage.setItem("absbench.mode", ($("#run-mode") as HTMLSelectElement).value));
