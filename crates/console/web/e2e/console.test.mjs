@@ -288,3 +288,37 @@ test("h: a narrow window (tablet, portrait) stacks the panels", { timeout: TEST_
     { viewport: { width: 800, height: 1000 } },
   );
 });
+
+test("i: save a test, load it back, refuse to save an invalid one, delete it", { timeout: TEST_TIMEOUT }, async () => {
+  await withConsole(async ({ page, server }) => {
+    await pickExample(page, FIG14);
+    const text = (await page.inputValue("#scenario-text")).replace("seed = 14", "seed = 15");
+    await page.fill("#scenario-text", text);
+    await page.fill("#save-name", "my-fig14");
+    await page.click("#btn-save");
+    await page.waitForSelector('#saved-select option[value="my-fig14"]', { state: "attached", timeout: 10_000 });
+    assert.ok(fs.existsSync(path.join(server.data, "scenarios", "my-fig14.toml")), "saved under --data/scenarios");
+    // another text, then the saved one back
+    await pickExample(page, FIG14);
+    await page.selectOption("#saved-select", "my-fig14");
+    await until("the saved text", async () => (await page.inputValue("#scenario-text")).includes("seed = 15"), 10_000);
+    // a bad name is refused by the page, an invalid text by the server (with its reason)
+    await page.fill("#save-name", "../escape");
+    await page.click("#btn-save");
+    await page.waitForSelector("#editor-error:not([hidden])", { timeout: 5_000 });
+    assert.match(await page.textContent("#editor-error"), /Name/);
+    await page.fill("#save-name", "broken");
+    await page.fill("#scenario-text", "schema_version = 2\ninitial_speed_mps = [\n");
+    await page.click("#btn-save");
+    await until("the refusal", async () => /Not saved/.test(await page.textContent("#editor-error")), 10_000);
+    assert.ok(!fs.existsSync(path.join(server.data, "scenarios", "broken.toml")), "an invalid test is not saved");
+    await shot(page, "i1-save-refused");
+    // delete the saved one (the page asks first)
+    page.once("dialog", (d) => d.accept());
+    await page.selectOption("#saved-select", "my-fig14");
+    await until("Delete enabled", () => page.isEnabled("#btn-delete"), 5_000);
+    await page.click("#btn-delete");
+    await page.waitForSelector('#saved-select option[value="my-fig14"]', { state: "detached", timeout: 10_000 });
+    assert.ok(!fs.existsSync(path.join(server.data, "scenarios", "my-fig14.toml")), "deleted from --data");
+  });
+});

@@ -100,10 +100,10 @@ export class Editor {
   async loadSaved(): Promise<void> {
     const sel = $("#saved-select") as HTMLSelectElement;
     try {
-      const list = await api<{ name: string; modified?: string }[]>("/api/scenarios");
+      const list = await api<{ name: string; modified?: string | number }[]>("/api/scenarios");
       const keep = sel.value;
       sel.replaceChildren(h("option", { value: "", text: list.length ? "choose a saved test…" : "no saved tests yet" }));
-      for (const s of list) sel.append(h("option", { value: s.name, text: s.name + (s.modified ? `  (${s.modified})` : "") }));
+      for (const s of list) sel.append(h("option", { value: s.name, text: s.name + (s.modified ? `  (${when(s.modified)})` : "") }));
       sel.value = list.some((s) => s.name === keep) ? keep : "";
       ($("#btn-delete") as HTMLButtonElement).disabled = sel.value === "";
     } catch (e) {
@@ -284,6 +284,14 @@ export class Editor {
     }
     for (const [k, v] of Object.entries(lim)) dl.append(h("dt", { text: prettyKey(k) }), h("dd", { class: "mono", text: prettyLimit(k, v) }));
   }
+}
+
+/** A modification time (seconds since 1970, or a text) as a short local date and time. */
+function when(m: string | number): string {
+  const d = typeof m === "number" ? new Date(m * 1000) : new Date(m);
+  if (Number.isNaN(d.getTime())) return String(m);
+  const p = (x: number) => String(x).padStart(2, "0");
+  return `${d.getFullYear()}-${p(d.getMonth() + 1)}-${p(d.getDate())} ${p(d.getHours())}:${p(d.getMinutes())}`;
 }
 
 /** `max_speed_mps` → "max speed" (the unit goes with the value). */
