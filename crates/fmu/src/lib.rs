@@ -66,10 +66,17 @@ pub struct Variable {
 
 /// A unit's behaviour behind the C interface: safe, allocation-free in [`Model::do_step`].
 ///
-/// Errors are messages for the importer's logger; the C layer turns them into `fmiError` /
+/// Errors are messages for the importer's logger; the C layer turns them into `fmi2Error` /
 /// `fmi3Error` statuses and never lets a panic cross into the host.
+///
+/// The C layer does the bookkeeping common to every unit, so a model need not: it checks that a
+/// value reference exists and has the type of the call (`Integer` variables are read and written
+/// through [`Model::get_integer`] / [`Model::set_integer`], …), that outputs are never set, that
+/// parameters are set only before [`Model::exit_initialization`], and that steps come in
+/// [`FmiState::StepMode`] only. The typed accessors default to the `Real` ones (a model may store
+/// every value as `f64`).
 pub trait Model: Send {
-    /// Every variable, in value-reference order.
+    /// Every variable, in value-reference order: `variables()[i].value_reference == i`.
     fn variables(&self) -> &[Variable];
     /// Sets a variable (parameters before initialisation, inputs at any time).
     ///
@@ -81,6 +88,45 @@ pub trait Model: Send {
     /// # Errors
     /// An unknown reference.
     fn get_real(&self, value_reference: u32) -> Result<f64, String>;
+    /// Sets an `Integer` variable; by default through [`Model::set_real`].
+    ///
+    /// # Errors
+    /// As [`Model::set_real`].
+    fn set_integer(&mut self, value_reference: u32, value: i32) -> Result<(), String> {
+        self.set_real(value_reference, f64::from(value))
+    }
+    /// Reads an `Integer` variable; by default [`Model::get_real`] rounded (saturating).
+    ///
+    /// # Errors
+    /// As [`Model::get_real`].
+    #[allow(clippy::cast_possible_truncation)]
+    fn get_integer(&self, value_reference: u32) -> Result<i32, String> {
+        // `as` saturates (and maps NaN to 0): never undefined.
+        self.get_real(value_reference).map(|v| v.round() as i32)
+    }
+    /// Sets a `Boolean` variable; by default [`Model::set_real`] with 1.0 / 0.0.
+    ///
+    /// # Errors
+    /// As [`Model::set_real`].
+    fn set_boolean(&mut self, value_reference: u32, value: bool) -> Result<(), String> {
+        self.set_real(value_reference, if value { 1.0 } else { 0.0 })
+    }
+    /// Reads a `Boolean` variable; by default [`Model::get_real`] ≠ 0.
+    ///
+    /// # Errors
+    /// As [`Model::get_real`].
+    fn get_boolean(&self, value_reference: u32) -> Result<bool, String> {
+        self.get_real(value_reference).map(|v| v != 0.0)
+    }
+    /// The start of initialisation (`fmi2EnterInitializationMode` / `fmi3EnterInitializationMode`),
+    /// with the experiment's start time, s. Default: nothing to do.
+    ///
+    /// # Errors
+    /// A start time the unit cannot start from.
+    fn enter_initialization(&mut self, start_time_s: f64) -> Result<(), String> {
+        let _ = start_time_s;
+        Ok(())
+    }
     /// The end of initialisation: the parameters are fixed and the model is built from them.
     ///
     /// # Errors
@@ -93,6 +139,21 @@ pub trait Model: Send {
     fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<(), String>;
     /// Back to the state after instantiation (parameters at their defaults).
     fn reset(&mut self);
+}
+
+/// The FMI state machine of an instance, as the C layer tracks it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FmiState {
+    /// After instantiation (or reset): parameters and inputs may be set.
+    Instantiated,
+    /// Between enter and exit of initialisation mode.
+    Initialization,
+    /// Stepping.
+    StepMode,
+    /// After terminate: only reset or free.
+    Terminated,
+    /// After an error the instance cannot continue from: only reset or free.
+    Error,
 }
 
 pub mod bench;
