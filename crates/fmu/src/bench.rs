@@ -36,3 +36,24 @@ impl BenchModel {
         ))
     }
 }
+
+// Placeholder until the bench unit lands (the bench engineer's file replaces this whole module):
+// lets the FMI layer box a bench unit.
+impl crate::Model for BenchModel {
+    fn variables(&self) -> &[crate::Variable] {
+        &[]
+    }
+    fn set_real(&mut self, value_reference: u32, _value: f64) -> Result<(), String> {
+        Err(format!("no variable has value reference {value_reference}"))
+    }
+    fn get_real(&self, value_reference: u32) -> Result<f64, String> {
+        Err(format!("no variable has value reference {value_reference}"))
+    }
+    fn exit_initialization(&mut self) -> Result<(), String> {
+        Ok(())
+    }
+    fn do_step(&mut self, _t_s: f64, _h_s: f64) -> Result<(), String> {
+        Ok(())
+    }
+    fn reset(&mut self) {}
+}

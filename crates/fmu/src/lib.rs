@@ -157,4 +157,8 @@ pub enum FmiState {
 }
 
 pub mod bench;
+pub mod config;
 pub mod controller;
+pub mod description;
+mod ffi;
+pub mod pack;
