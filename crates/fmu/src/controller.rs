@@ -364,7 +364,7 @@ impl ControllerModel {
         let mut flat = Vec::new();
         flatten(&table, &mut Vec::new(), &mut flat);
         for (path, ty, v) in flat {
-            let name = path.join(".");
+            let name = format!("params.{}", path.join("."));
             push(&name, Causality::Parameter, ty, v, "Controller parameter");
             params.push(ParamPath::Params(path));
         }
