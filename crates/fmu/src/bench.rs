@@ -561,6 +561,16 @@ impl Model for BenchModel {
             .ok_or_else(|| self.unknown(value_reference))
     }
 
+    fn enter_initialization(&mut self, start_time_s: f64) -> Result<(), String> {
+        if start_time_s == 0.0 {
+            Ok(())
+        } else {
+            Err(format!(
+                "start time {start_time_s} s: the bench unit starts at t = 0 (the scenario's time)"
+            ))
+        }
+    }
+
     fn exit_initialization(&mut self) -> Result<(), String> {
         if self.initialized {
             return Ok(());

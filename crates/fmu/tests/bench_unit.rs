@@ -279,6 +279,9 @@ fn bad_parameters_are_refused_with_the_field_and_range() {
     assert!(e.contains("0.01"), "{e}");
     let e = bench.do_step(0.5, 0.01).unwrap_err();
     assert!(e.contains("t = 0 s"), "{e}");
+    let e = bench.enter_initialization(1.0).unwrap_err();
+    assert!(e.contains("t = 0"), "{e}");
+    assert!(bench.enter_initialization(0.0).is_ok());
 }
 
 #[test]
@@ -350,4 +353,18 @@ fn resources_errors_name_the_file_and_line() {
     let m = BenchModel::new(cfg("s.toml"), &dir).unwrap();
     assert_eq!(m.communication_step_s(), 0.01);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn fig14s_controller_is_the_kinds_default() {
+    // So a controller FMU exported with its defaults (`--kind paper-fuzzy`) is the scenario's
+    // controller, and the co-simulation can be compared with `absbench run` (the Python tests).
+    let s = fig14();
+    for kind in ControllerKind::ALL_WITH_TUNED {
+        assert_eq!(
+            s.with_controller(kind).controller.config(),
+            &absbench_control::ControllerConfig::default_for(kind),
+            "{kind}"
+        );
+    }
 }
