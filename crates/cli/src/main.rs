@@ -11,6 +11,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod fis_cmd;
+mod fmu_cmd;
 mod fonts;
 // A little of its API is used only by the integration tests (tests/it/output.rs), which include
 // this module by path.
@@ -53,6 +54,9 @@ enum Command {
     Sweep(sweep_cmd::SweepCommand),
     /// Tunes the paper controller's membership functions (CMA-ES) on a training set of scenarios.
     Tune(tune_cmd::TuneArgs),
+    /// FMI 2.0 / 3.0 Co-Simulation units: export a controller or a scenario's bench as an FMU.
+    #[command(subcommand)]
+    Fmu(fmu_cmd::FmuCommand),
 }
 
 /// Exit code for bad input (and any other error).
@@ -91,5 +95,6 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::VirtualBench(a) => virtual_bench_cmd::run(&a),
         Command::Sweep(cmd) => sweep_cmd::run(cmd),
         Command::Tune(a) => tune_cmd::run(&a),
+        Command::Fmu(cmd) => fmu_cmd::run(cmd),
     }
 }

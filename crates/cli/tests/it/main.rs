@@ -1,6 +1,7 @@
 //! End-to-end tests of the `absbench` binary (one integration-test binary for the crate).
 
 mod fis;
+mod fmu;
 mod output;
 mod r13h;
 mod rig;
