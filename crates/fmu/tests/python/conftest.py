@@ -80,3 +80,22 @@ def native_runs(tmp_path_factory):
         return cache[kind]
 
     return get
+
+
+@pytest.fixture(scope="session")
+def exact_runs(tmp_path_factory):
+    """`absbench run` of Fig. 14 per kind with the trace in Parquet (every value at full precision,
+    for the bit-for-bit comparison; trace.csv has 9 significant digits): {kind: columns}."""
+    import pyarrow.parquet as pq
+
+    out = tmp_path_factory.mktemp("exact")
+    cache = {}
+
+    def get(kind):
+        if kind not in cache:
+            d = out / kind
+            run_absbench("run", FIG14, "--controller", kind, "--no-plots", "--format", "parquet", "--out", d)
+            cache[kind] = pq.read_table(d / "trace.parquet").to_pydict()
+        return cache[kind]
+
+    return get

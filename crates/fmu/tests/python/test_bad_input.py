@@ -34,8 +34,9 @@ def test_bench_parameter_out_of_range_is_an_error_status_and_logged(fmus, v):
         # The host survives: the instance resets and runs.
         u.reset()
         u.initialize({"bench.brake_gain_nm_per_pa": 2e-4})
-        u.set(["pressure_cmd_pa"], [3e6])
-        u.step(0.0, STEP_S)
+        for k in range(5):
+            u.set(["pressure_cmd_pa"], [3e6])
+            u.step(k * STEP_S, STEP_S)
         assert u.get1("pressure_caliper_pa") > 0.0
     finally:
         u.close()
@@ -43,20 +44,27 @@ def test_bench_parameter_out_of_range_is_an_error_status_and_logged(fmus, v):
 
 @pytest.mark.parametrize("v", VERSIONS)
 def test_controller_parameter_out_of_range_is_an_error_status_and_logged(fmus, v):
+    """A negative rolling radius in the controller's model of the bench: refused when set (or,
+    at the latest, when initialisation ends), with the parameter named in the log."""
     u = Unit(fmus[("controller", "paper-fuzzy", v)], "ctrl")
+    name = "model.rolling_radius_m"
     try:
-        bounded = [
-            p
-            for p in u.md.modelVariables
-            if p.causality == "parameter" and p.max is not None and p.type in ("Real", "Float64")
-        ]
-        assert bounded, "the controller has parameters with a stated maximum"
-        p = bounded[0]
+        assert u.vars[name].causality == "parameter"
         u.instantiate()
+        if u.v3:
+            u.fmu.enterInitializationMode(startTime=0.0)
+        else:
+            u.fmu.setupExperiment(startTime=0.0)
+            u.fmu.enterInitializationMode()
         with pytest.raises(FMICallException) as e:
-            u.set([p.name], [float(p.max) * 10.0 + 1.0])
+            u.set([name], [-0.28])
+            u.fmu.exitInitializationMode()
         assert e.value.status == ERROR
-        assert p.name in messages(u), u.log
+        assert "rolling_radius_m" in messages(u), u.log
+        # The host goes on: reset, and the instance initialises with its defaults.
+        u.reset()
+        u.initialize()
+        u.step(0.0, STEP_S)
     finally:
         u.close()
 
