@@ -41,18 +41,24 @@ def run_absbench(*args, check=True):
 
 @pytest.fixture(scope="session")
 def fmus(tmp_path_factory):
-    """{("controller", kind, version) | ("bench", "fig14", version): path}"""
+    """{("controller", kind, version) | ("bench", "fig14", version): path}, exported by the CLI
+    (four exports at a time)."""
+    from concurrent.futures import ThreadPoolExecutor
+
     out = tmp_path_factory.mktemp("fmus")
-    paths = {}
+    jobs = {}
     for v in VERSIONS:
         for kind in KINDS:
             p = out / f"controller-{kind}-fmi{v}.fmu"
-            run_absbench("fmu", "export", "controller", "--kind", kind, "--fmi", v, "--out", p)
-            paths[("controller", kind, v)] = p
+            jobs[("controller", kind, v)] = (
+                ["fmu", "export", "controller", "--kind", kind, "--fmi", v, "--out", p],
+                p,
+            )
         p = out / f"bench-fig14-fmi{v}.fmu"
-        run_absbench("fmu", "export", "bench", FIG14, "--fmi", v, "--out", p)
-        paths[("bench", "fig14", v)] = p
-    return paths
+        jobs[("bench", "fig14", v)] = (["fmu", "export", "bench", FIG14, "--fmi", v, "--out", p], p)
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        list(pool.map(lambda job: run_absbench(*job[0]), jobs.values()))
+    return {key: p for key, (_, p) in jobs.items()}
 
 
 def read_trace(path):

@@ -52,6 +52,27 @@ def test_thousand_instances_do_not_leak(fmus, key):
     assert growth < RSS_BOUND_KB, f"RSS grew by {growth} kB over {CYCLES} cycles"
 
 
+def test_the_rss_measure_sees_instances_left_alive(fmus):
+    """The measure can fail: 300 bench instances made and not freed show in the resident set."""
+    u = Unit(fmus[("bench", "fig14", "2")], "alive")
+    components = []
+    try:
+        cycle(u)
+        before = rss_kb()
+        for _ in range(300):
+            u.instantiate()
+            u.initialize()
+            components.append(u.fmu.component)
+        after = rss_kb()
+    finally:
+        for c in components:
+            u.fmu.component = c
+            u.free_instance()
+        u.fmu.freeLibrary()
+    print(f"300 live bench instances: RSS {before} kB -> {after} kB ({after - before:+d} kB)")
+    assert after - before > RSS_BOUND_KB / 4, f"{after - before} kB for 300 live instances"
+
+
 @pytest.mark.parametrize("v", VERSIONS)
 def test_two_instances_are_independent(fmus, v):
     """Two instances of one library (the same extracted FMU: the OS loads it once), stepped in
