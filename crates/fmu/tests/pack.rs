@@ -55,7 +55,11 @@ fn packs_every_kind_in_both_versions() {
             let (unit, files) = UnitConfig::controller(&cfg, v).unwrap();
             let tag = if v == FmiVersion::V2 { 2 } else { 3 };
             let out = dir.path().join(format!("{kind}_fmi{tag}.fmu"));
-            let lib = if keep.is_some() { real_library() } else { library() };
+            let lib = if keep.is_some() {
+                real_library()
+            } else {
+                library()
+            };
             let report = pack(&out, &unit, &lib, &files).unwrap();
             let names = entries(&out);
             assert!(names.contains(&"modelDescription.xml".to_owned()));
@@ -65,7 +69,10 @@ fn packs_every_kind_in_both_versions() {
             );
             assert!(names.contains(&"resources/absbench-fmu.toml".to_owned()));
             for f in &files {
-                assert!(names.contains(&format!("resources/{}", f.name)), "{names:?}");
+                assert!(
+                    names.contains(&format!("resources/{}", f.name)),
+                    "{names:?}"
+                );
             }
             let xml = read_entry(&out, "modelDescription.xml");
             assert!(xml.contains(&report.token), "{kind}");
@@ -88,7 +95,10 @@ fn packs_every_kind_in_both_versions() {
 #[test]
 fn platform_folders() {
     assert_eq!(
-        binary_entry(FmiVersion::V2, Path::new("target/release/libabsbench_fmu.so")),
+        binary_entry(
+            FmiVersion::V2,
+            Path::new("target/release/libabsbench_fmu.so")
+        ),
         "binaries/linux64/absbench_fmu.so"
     );
     assert_eq!(
