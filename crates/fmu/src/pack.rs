@@ -100,6 +100,46 @@ fn check_name(name: &str) -> Result<(), PackError> {
     }
 }
 
+/// Writes the resources folder of an FMU into `dir` (which must exist): the configuration file
+/// and every resource file. Returns each file's name and bytes, the configuration first.
+///
+/// # Errors
+/// A bad resource name, a resource that cannot be read, a write error.
+pub fn stage_resources(
+    dir: &Path,
+    config: &UnitConfig,
+    resources: &[ResourceFile],
+) -> Result<Vec<(String, Vec<u8>)>, PackError> {
+    let text = config.to_toml().map_err(PackError::Unit)?;
+    let mut files: Vec<(String, Vec<u8>)> = Vec::with_capacity(resources.len() + 1);
+    files.push((RESOURCE_CONFIG.to_owned(), text.into_bytes()));
+    for r in resources {
+        check_name(&r.name)?;
+        let bytes = match &r.source {
+            ResourceSource::Bytes(b) => b.clone(),
+            ResourceSource::File(p) => std::fs::read(p).map_err(|source| PackError::Resource {
+                path: p.clone(),
+                source,
+            })?,
+        };
+        if files.iter().any(|(n, _)| *n == r.name) {
+            return Err(PackError::ResourceName(format!("{} (given twice)", r.name)));
+        }
+        files.push((r.name.clone(), bytes));
+    }
+    for (name, bytes) in &files {
+        let path = dir.join(name);
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent).map_err(|source| PackError::Write {
+                path: parent.to_path_buf(),
+                source,
+            })?;
+        }
+        std::fs::write(&path, bytes).map_err(|source| PackError::Write { path, source })?;
+    }
+    Ok(files)
+}
+
 /// Writes the FMU for `config` to `out`: `library` is the built shared library, `resources`
 /// the files the unit needs in `resources/` (its `.fis` files, its scenario and curves).
 ///
@@ -125,32 +165,7 @@ pub fn pack(
         path: std::env::temp_dir(),
         source,
     })?;
-    let mut files: Vec<(String, Vec<u8>)> = Vec::with_capacity(resources.len() + 1);
-    files.push((RESOURCE_CONFIG.to_owned(), text.clone().into_bytes()));
-    for r in resources {
-        check_name(&r.name)?;
-        let bytes = match &r.source {
-            ResourceSource::Bytes(b) => b.clone(),
-            ResourceSource::File(p) => std::fs::read(p).map_err(|source| PackError::Resource {
-                path: p.clone(),
-                source,
-            })?,
-        };
-        if files.iter().any(|(n, _)| *n == r.name) {
-            return Err(PackError::ResourceName(format!("{} (given twice)", r.name)));
-        }
-        files.push((r.name.clone(), bytes));
-    }
-    for (name, bytes) in &files {
-        let path = stage.path().join(name);
-        if let Some(parent) = path.parent() {
-            std::fs::create_dir_all(parent).map_err(|source| PackError::Write {
-                path: parent.to_path_buf(),
-                source,
-            })?;
-        }
-        std::fs::write(&path, bytes).map_err(|source| PackError::Write { path, source })?;
-    }
+    let files = stage_resources(stage.path(), config, resources)?;
     let model = config.build(stage.path()).map_err(PackError::Unit)?;
     let variables = model.variables().to_vec();
     drop(model);
