@@ -95,6 +95,7 @@ fn every_kind_equals_absbench_run_on_fig14_sample_for_sample() {
         let t = tr.get(Channel::Time);
         let mut samples = 0;
         let mut last_instant = -1i64;
+        #[allow(clippy::needless_range_loop)]
         for row in 0..tr.len() {
             // Rows at the control instants (the record period divides the control period);
             // the last row (at standstill) repeats the last instant's measurement.
