@@ -233,6 +233,14 @@ pub fn pack(
         }
         zip.finish().map_err(zerr)?;
     }
+    // A temporary file is private (0600); an FMU is an ordinary file.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))
+            .map_err(werr(out))?;
+    }
     tmp.as_file().sync_all().map_err(werr(out))?;
     let bytes = tmp.as_file().metadata().map_err(werr(out))?.len();
     tmp.persist(out).map_err(|e| PackError::Write {
