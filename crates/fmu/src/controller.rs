@@ -395,6 +395,7 @@ impl ControllerModel {
         };
         me.write_outputs(0.0);
         me.defaults.clone_from(&me.values);
+        me.probe_bounds();
         Ok(me)
     }
 
@@ -427,6 +428,74 @@ impl ControllerModel {
             f64::from(s.fault),
         ];
         self.values[o..o + vals.len()].copy_from_slice(&vals);
+    }
+
+    /// The parameter table, model and configuration that setting parameter `vr` to `value`
+    /// gives, checked by the control crate.
+    fn candidate(
+        &self,
+        vr: u32,
+        value: f64,
+    ) -> Result<(toml::Table, ModelSection, ControllerConfig), String> {
+        let var = self.variable(vr)?;
+        let name = var.name.clone();
+        let ty = var.var_type;
+        if !value.is_finite() {
+            return Err(format!("{name} = {value}: must be a finite number"));
+        }
+        let mut table = self.table.clone();
+        let mut model = self.model;
+        match &self.params[(vr - self.first_param) as usize] {
+            ParamPath::Model(i) => *model_field(&mut model, *i) = value,
+            ParamPath::Params(path) => {
+                let v = match ty {
+                    VarType::Real => toml::Value::Float(value),
+                    VarType::Integer => {
+                        if value.fract() != 0.0 || !(0.0..=1e9).contains(&value) {
+                            return Err(format!(
+                                "{name} = {value}: must be a whole number in [0, 1e9]"
+                            ));
+                        }
+                        #[allow(clippy::cast_possible_truncation)]
+                        toml::Value::Integer(value as i64)
+                    }
+                    VarType::Boolean => toml::Value::Boolean(value != 0.0),
+                };
+                set_path(&mut table, path, v);
+            }
+        }
+        let mut config = make_config(self.kind, &table, &model, self.step_s)
+            .map_err(|e| format!("{name} = {value} is refused: {e}"))?;
+        if let (
+            ControllerConfig::PaperFuzzy(new) | ControllerConfig::FuzzyTuned(new),
+            ControllerConfig::PaperFuzzy(old) | ControllerConfig::FuzzyTuned(old),
+        ) = (&mut config, &self.config)
+        {
+            new.road_fis.clone_from(&old.road_fis);
+            new.pressure_fis.clone_from(&old.pressure_fis);
+        }
+        Ok((table, model, config))
+    }
+
+    /// Finds the bounds `validate()` puts on the Real parameters (with the others at their
+    /// defaults) by probing: `min = 0` where 0 is accepted and a value just below refused,
+    /// `max = 1` likewise. Other bounds (exclusive, or relative to another parameter) are not
+    /// written; a value outside them is still refused when set.
+    fn probe_bounds(&mut self) {
+        let first = self.first_param as usize;
+        for i in first..self.variables.len() {
+            let v = &self.variables[i];
+            if v.var_type != VarType::Real {
+                continue;
+            }
+            let (vr, start) = (v.value_reference, v.start);
+            let ok = |x: f64| self.candidate(vr, x).is_ok();
+            let min = (start >= 0.0 && ok(0.0) && !ok(-1e-9)).then_some(0.0);
+            let max = (start <= 1.0 && ok(1.0) && !ok(1.0 + 1e-9)).then_some(1.0);
+            let v = &mut self.variables[i];
+            v.min = min;
+            v.max = max;
+        }
     }
 
     fn variable(&self, vr: u32) -> Result<&Variable, String> {
@@ -464,42 +533,7 @@ impl Model for ControllerModel {
             }
             Causality::Output => Err(format!("{} is an output: it cannot be set", var.name)),
             Causality::Parameter => {
-                let name = var.name.clone();
-                let ty = var.var_type;
-                if !value.is_finite() {
-                    return Err(format!("{name} = {value}: must be a finite number"));
-                }
-                let mut table = self.table.clone();
-                let mut model = self.model;
-                match &self.params[(vr - self.first_param) as usize] {
-                    ParamPath::Model(i) => *model_field(&mut model, *i) = value,
-                    ParamPath::Params(path) => {
-                        let v = match ty {
-                            VarType::Real => toml::Value::Float(value),
-                            VarType::Integer => {
-                                if value.fract() != 0.0 || !(0.0..=1e9).contains(&value) {
-                                    return Err(format!(
-                                        "{name} = {value}: must be a whole number in [0, 1e9]"
-                                    ));
-                                }
-                                #[allow(clippy::cast_possible_truncation)]
-                                toml::Value::Integer(value as i64)
-                            }
-                            VarType::Boolean => toml::Value::Boolean(value != 0.0),
-                        };
-                        set_path(&mut table, path, v);
-                    }
-                }
-                let mut config = make_config(self.kind, &table, &model, self.step_s)
-                    .map_err(|e| format!("{name} = {value} is refused: {e}"))?;
-                if let (
-                    ControllerConfig::PaperFuzzy(new) | ControllerConfig::FuzzyTuned(new),
-                    ControllerConfig::PaperFuzzy(old) | ControllerConfig::FuzzyTuned(old),
-                ) = (&mut config, &self.config)
-                {
-                    new.road_fis.clone_from(&old.road_fis);
-                    new.pressure_fis.clone_from(&old.pressure_fis);
-                }
+                let (table, model, config) = self.candidate(vr, value)?;
                 self.table = table;
                 self.model = model;
                 self.config = config;

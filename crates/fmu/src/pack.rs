@@ -222,8 +222,15 @@ pub fn pack(
                 other => io::Error::other(other.to_string()),
             },
         };
+        // The library (tens of MB in a dev build) with the fastest deflate level; the rest default.
+        let fast = opts.compression_level(Some(1));
         let mut add = |entry: &str, bytes: &[u8]| -> Result<(), PackError> {
-            zip.start_file(entry, opts).map_err(zerr)?;
+            let o = if entry.starts_with("binaries/") {
+                fast
+            } else {
+                opts
+            };
+            zip.start_file(entry, o).map_err(zerr)?;
             zip.write_all(bytes).map_err(werr(out))
         };
         add("modelDescription.xml", xml.as_bytes())?;

@@ -66,14 +66,14 @@ fn fmi2_description_of_the_paper_controller() {
         "{d}"
     );
     assert!(
-        xml.contains("<Real start=\"0.3\"/>"),
+        xml.contains("<Real min=\"0.0\" max=\"1.0\" start=\"0.3\"/>"),
         "slip_ref_gain default"
     );
     let d = decl(&xml, "params.cutout_speed_mps");
     assert!(d.contains("parameter"), "{d}");
     let at = xml.find("name=\"params.cutout_speed_mps\"").unwrap();
     assert!(
-        xml[at..].contains("<Real unit=\"m/s\" start=\"3.0\"/>"),
+        xml[at..].contains("<Real unit=\"m/s\" min=\"0.0\" start=\"3.0\"/>"),
         "cutout default and unit"
     );
     let at = xml.find("name=\"model.normal_load_n\"").unwrap();
