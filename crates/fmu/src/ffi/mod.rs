@@ -280,9 +280,13 @@ impl Instance {
         Ok(())
     }
 
+    /// Terminate is accepted in every state (importers call it before freeing, whatever the
+    /// state); afterwards only reset or free.
     fn terminate(&mut self, function: &str) -> Result<(), String> {
-        self.require(&[FmiState::StepMode, FmiState::Initialization], function)?;
-        self.state = FmiState::Terminated;
+        let _ = function;
+        if self.state != FmiState::Error {
+            self.state = FmiState::Terminated;
+        }
         Ok(())
     }
 

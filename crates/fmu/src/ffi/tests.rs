@@ -604,3 +604,19 @@ fn resource_uris() {
     assert_eq!(uri_to_path("file:///a%").unwrap(), Path::new("/a%"));
     assert_eq!(uri_to_path("file:///a%é1").unwrap(), Path::new("/a%é1"));
 }
+
+#[test]
+fn terminate_is_accepted_before_initialisation() {
+    // fmpy and other importers terminate before freeing, whatever the state.
+    let dir = tempfile::tempdir().unwrap();
+    let tok = resources(dir.path(), ControllerKind::Pi, FmiVersion::V2, true);
+    let i = instantiate2("t", dir.path(), &tok, &no_logger());
+    // SAFETY: a live instance, freed once.
+    unsafe {
+        assert_eq!(fmi2Terminate(i), OK);
+        assert_eq!(fmi2EnterInitializationMode(i), ERROR);
+        assert_eq!(fmi2Reset(i), OK);
+        assert_eq!(fmi2EnterInitializationMode(i), OK);
+        fmi2FreeInstance(i);
+    }
+}
