@@ -177,3 +177,21 @@ fn bad_resource_names_are_refused() {
         assert!(matches!(e, PackError::ResourceName(_)), "{name}: {e}");
     }
 }
+
+#[test]
+fn a_failed_pack_leaves_the_previous_fmu_untouched() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("c.fmu");
+    std::fs::write(&out, b"the previous FMU").unwrap();
+    let cfg = ControllerConfig::default_for(ControllerKind::PaperFuzzy);
+    let (unit, _) = UnitConfig::controller(&cfg, FmiVersion::V2).unwrap();
+    // The .fis files are missing: the staged unit does not build.
+    assert!(pack(&out, &unit, &library(), &[]).is_err());
+    assert_eq!(std::fs::read(&out).unwrap(), b"the previous FMU");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    // A good pack replaces it whole.
+    let (unit, files) = UnitConfig::controller(&cfg, FmiVersion::V2).unwrap();
+    pack(&out, &unit, &library(), &files).unwrap();
+    assert!(entries(&out).contains(&"modelDescription.xml".to_owned()));
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
