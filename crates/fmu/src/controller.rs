@@ -368,11 +368,6 @@ impl ControllerModel {
             push(&name, Causality::Parameter, ty, v, "Controller parameter");
             params.push(ParamPath::Params(path));
         }
-        for v in &mut variables {
-            if v.var_type == VarType::Integer && v.causality == Causality::Parameter {
-                v.min = Some(0.0);
-            }
-        }
         let values: Vec<f64> = variables.iter().map(|v| v.start).collect();
         let mut me = Self {
             kind,
@@ -479,19 +474,23 @@ impl ControllerModel {
 
     /// Finds the bounds `validate()` puts on the Real parameters (with the others at their
     /// defaults) by probing: `min = 0` where 0 is accepted and a value just below refused,
-    /// `max = 1` likewise. Other bounds (exclusive, or relative to another parameter) are not
+    /// `max = 1` likewise; Integer parameters have `min` 0, or 1 where 0 is refused. Other bounds (exclusive, or relative to another parameter) are not
     /// written; a value outside them is still refused when set.
     fn probe_bounds(&mut self) {
         let first = self.first_param as usize;
         for i in first..self.variables.len() {
             let v = &self.variables[i];
-            if v.var_type != VarType::Real {
-                continue;
-            }
-            let (vr, start) = (v.value_reference, v.start);
+            let (vr, start, ty) = (v.value_reference, v.start, v.var_type);
             let ok = |x: f64| self.candidate(vr, x).is_ok();
-            let min = (start >= 0.0 && ok(0.0) && !ok(-1e-9)).then_some(0.0);
-            let max = (start <= 1.0 && ok(1.0) && !ok(1.0 + 1e-9)).then_some(1.0);
+            let (min, max) = match ty {
+                VarType::Real => (
+                    (start >= 0.0 && ok(0.0) && !ok(-1e-9)).then_some(0.0),
+                    (start <= 1.0 && ok(1.0) && !ok(1.0 + 1e-9)).then_some(1.0),
+                ),
+                // Whole numbers >= 0 by type; >= 1 where validate() refuses 0.
+                VarType::Integer => (Some(if start >= 1.0 && !ok(0.0) { 1.0 } else { 0.0 }), None),
+                VarType::Boolean => continue,
+            };
             let v = &mut self.variables[i];
             v.min = min;
             v.max = max;

@@ -266,3 +266,49 @@ fn parameters_set_through_the_unit_reach_the_controller() {
     m.reset();
     assert_eq!(m.get_real(kp).unwrap(), default_kp);
 }
+
+#[test]
+fn stated_parameter_bounds_are_the_ones_validate_enforces() {
+    use absbench_fmu::{Causality, VarType};
+    let mut bounded = 0;
+    for kind in ControllerKind::ALL_WITH_TUNED {
+        let cfg = ControllerConfig::default_for(kind);
+        let dir = tempfile::tempdir().unwrap();
+        let mut m = unit(&cfg, dir.path());
+        let params: Vec<_> = m
+            .variables()
+            .iter()
+            .filter(|v| v.causality == Causality::Parameter)
+            .cloned()
+            .collect();
+        for p in params {
+            let step = if p.var_type == VarType::Integer {
+                1.0
+            } else {
+                1e-9
+            };
+            if let Some(min) = p.min {
+                assert!(p.start >= min, "{kind} {}", p.name);
+                m.set_real(p.value_reference, min).unwrap();
+                assert!(
+                    m.set_real(p.value_reference, min - step).is_err(),
+                    "{kind} {}",
+                    p.name
+                );
+                bounded += 1;
+            }
+            if let Some(max) = p.max {
+                assert!(p.start <= max, "{kind} {}", p.name);
+                m.set_real(p.value_reference, max).unwrap();
+                assert!(
+                    m.set_real(p.value_reference, max + step).is_err(),
+                    "{kind} {}",
+                    p.name
+                );
+                bounded += 1;
+            }
+            m.set_real(p.value_reference, p.start).unwrap();
+        }
+    }
+    assert!(bounded > 50, "{bounded}");
+}
