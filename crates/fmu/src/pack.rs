@@ -100,6 +100,46 @@ fn check_name(name: &str) -> Result<(), PackError> {
     }
 }
 
+/// Writes the resources folder of an FMU into `dir` (which must exist): the configuration file
+/// and every resource file. Returns each file's name and bytes, the configuration first.
+///
+/// # Errors
+/// A bad resource name, a resource that cannot be read, a write error.
+pub fn stage_resources(
+    dir: &Path,
+    config: &UnitConfig,
+    resources: &[ResourceFile],
+) -> Result<Vec<(String, Vec<u8>)>, PackError> {
+    let text = config.to_toml().map_err(PackError::Unit)?;
+    let mut files: Vec<(String, Vec<u8>)> = Vec::with_capacity(resources.len() + 1);
+    files.push((RESOURCE_CONFIG.to_owned(), text.into_bytes()));
+    for r in resources {
+        check_name(&r.name)?;
+        let bytes = match &r.source {
+            ResourceSource::Bytes(b) => b.clone(),
+            ResourceSource::File(p) => std::fs::read(p).map_err(|source| PackError::Resource {
+                path: p.clone(),
+                source,
+            })?,
+        };
+        if files.iter().any(|(n, _)| *n == r.name) {
+            return Err(PackError::ResourceName(format!("{} (given twice)", r.name)));
+        }
+        files.push((r.name.clone(), bytes));
+    }
+    for (name, bytes) in &files {
+        let path = dir.join(name);
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent).map_err(|source| PackError::Write {
+                path: parent.to_path_buf(),
+                source,
+            })?;
+        }
+        std::fs::write(&path, bytes).map_err(|source| PackError::Write { path, source })?;
+    }
+    Ok(files)
+}
+
 /// Writes the FMU for `config` to `out`: `library` is the built shared library, `resources`
 /// the files the unit needs in `resources/` (its `.fis` files, its scenario and curves).
 ///
@@ -125,32 +165,7 @@ pub fn pack(
         path: std::env::temp_dir(),
         source,
     })?;
-    let mut files: Vec<(String, Vec<u8>)> = Vec::with_capacity(resources.len() + 1);
-    files.push((RESOURCE_CONFIG.to_owned(), text.clone().into_bytes()));
-    for r in resources {
-        check_name(&r.name)?;
-        let bytes = match &r.source {
-            ResourceSource::Bytes(b) => b.clone(),
-            ResourceSource::File(p) => std::fs::read(p).map_err(|source| PackError::Resource {
-                path: p.clone(),
-                source,
-            })?,
-        };
-        if files.iter().any(|(n, _)| *n == r.name) {
-            return Err(PackError::ResourceName(format!("{} (given twice)", r.name)));
-        }
-        files.push((r.name.clone(), bytes));
-    }
-    for (name, bytes) in &files {
-        let path = stage.path().join(name);
-        if let Some(parent) = path.parent() {
-            std::fs::create_dir_all(parent).map_err(|source| PackError::Write {
-                path: parent.to_path_buf(),
-                source,
-            })?;
-        }
-        std::fs::write(&path, bytes).map_err(|source| PackError::Write { path, source })?;
-    }
+    let files = stage_resources(stage.path(), config, resources)?;
     let model = config.build(stage.path()).map_err(PackError::Unit)?;
     let variables = model.variables().to_vec();
     drop(model);
@@ -207,8 +222,15 @@ pub fn pack(
                 other => io::Error::other(other.to_string()),
             },
         };
+        // The library (tens of MB in a dev build) with the fastest deflate level; the rest default.
+        let fast = opts.compression_level(Some(1));
         let mut add = |entry: &str, bytes: &[u8]| -> Result<(), PackError> {
-            zip.start_file(entry, opts).map_err(zerr)?;
+            let o = if entry.starts_with("binaries/") {
+                fast
+            } else {
+                opts
+            };
+            zip.start_file(entry, o).map_err(zerr)?;
             zip.write_all(bytes).map_err(werr(out))
         };
         add("modelDescription.xml", xml.as_bytes())?;
@@ -217,6 +239,14 @@ pub fn pack(
             add(&format!("resources/{name}"), bytes)?;
         }
         zip.finish().map_err(zerr)?;
+    }
+    // A temporary file is private (0600); an FMU is an ordinary file.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))
+            .map_err(werr(out))?;
     }
     tmp.as_file().sync_all().map_err(werr(out))?;
     let bytes = tmp.as_file().metadata().map_err(werr(out))?.len();
