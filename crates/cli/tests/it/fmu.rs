@@ -90,6 +90,47 @@ fn controller_fmu_layout_fmi2_and_3() {
 }
 
 #[test]
+fn controller_parameters_from_a_scenario() {
+    let dir = tempfile::tempdir().unwrap();
+    let lib = fake_library(dir.path(), "libabsbench_fmu.so");
+    let scenario = write(
+        dir.path(),
+        "s.toml",
+        "name = \"s\"\ninitial_speed_mps = 27.2\nduration_s = 3.0\n[controller]\nkind = \"paper-fuzzy\"\n\
+         slip_ref_gain = 0.25\n[[surface]]\nfrom_s = 0.0\nroad = \"wet-asphalt\"\n",
+    );
+    let out = dir.path().join("c.fmu");
+    let (code, _, stderr) = export(&[
+        "controller",
+        "--kind",
+        "paper-fuzzy",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--library",
+        lib.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let (_, texts) = members(&out, &["modelDescription.xml"]);
+    let gain = texts[0]
+        .split("name=\"params.slip_ref_gain\"")
+        .nth(1)
+        .expect("a params.slip_ref_gain parameter");
+    let start = gain
+        .split("start=\"")
+        .nth(1)
+        .unwrap()
+        .split('"')
+        .next()
+        .unwrap();
+    assert_eq!(
+        start, "0.25",
+        "the scenario's value is the parameter's start"
+    );
+}
+
+#[test]
 fn every_kind_exports_and_the_default_is_fmi2() {
     let dir = tempfile::tempdir().unwrap();
     let lib = fake_library(dir.path(), "libabsbench_fmu.so");
@@ -165,6 +206,53 @@ fn bench_fmu_carries_the_scenario_and_the_files_it_refers_to() {
         );
         assert!(texts[1].contains("fig13-measured.toml"), "{}", texts[1]);
     }
+}
+
+#[test]
+fn bench_fmu_carries_the_fis_files_of_the_scenarios_controller() {
+    // The scenario's [controller] names its .fis files (`../../crates/control/fis/…`): the bench
+    // unit parses the whole scenario, so they travel too.
+    let dir = tempfile::tempdir().unwrap();
+    let lib = fake_library(dir.path(), "libabsbench_fmu.so");
+    let scenario = repo_root().join("scenarios/examples/custom-fis.toml");
+    let out = dir.path().join("b.fmu");
+    let (code, _, stderr) = export(&[
+        "bench",
+        scenario.to_str().unwrap(),
+        "--library",
+        lib.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let (names, texts) = members(&out, &["resources/custom-fis.toml"]);
+    for want in ["resources/road_type.fis", "resources/pressure.fis"] {
+        assert!(names.iter().any(|n| n == want), "no {want} in {names:?}");
+    }
+    assert!(
+        texts[0].contains("road_fis = \"road_type.fis\""),
+        "{}",
+        texts[0]
+    );
+    // A scenario whose curve file is gone: exit 2 naming it.
+    let moved = write(
+        dir.path(),
+        "moved.toml",
+        "name = \"m\"\ninitial_speed_mps = 20.0\nduration_s = 3.0\n[[surface]]\nfrom_s = 0.0\ncsv = \"gone.csv\"\n",
+    );
+    let (code, _, stderr) = export(&[
+        "bench",
+        moved.to_str().unwrap(),
+        "--library",
+        lib.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.contains("moved.toml:6") && stderr.contains("gone.csv"),
+        "{stderr}"
+    );
 }
 
 #[test]
