@@ -85,10 +85,11 @@ def test_fig14_paper_fuzzy_matches_absbench_run(fmus, native_runs, exact_runs, v
     assert n >= native_instants - 1, f"{n} control instants compared of {native_instants}"
 
 
+@pytest.mark.parametrize("v", VERSIONS)
 @pytest.mark.parametrize("kind", [k for k in KINDS if k != "paper-fuzzy"])
-def test_fig14_every_kind_matches_absbench_run(fmus, native_runs, exact_runs, kind):
+def test_fig14_every_kind_matches_absbench_run(fmus, native_runs, exact_runs, kind, v):
     summary, trace, _ = native_runs(kind)
-    samples, distance, _ = run_pair(fmus, kind, "2")
+    samples, distance, _ = run_pair(fmus, kind, v)
     want = summary["stopping_distance_m"]
     if want is not None:
         assert abs(distance - want) <= 0.005 * want, f"{kind}: {distance} m, absbench run {want} m"
