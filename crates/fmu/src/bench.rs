@@ -631,9 +631,8 @@ impl Model for BenchModel {
         self.config = self.default_config.clone();
         self.pressure_cmd_pa = 0.0;
         self.initialized = false;
-        // The defaults built a bench in `new`, so they build one again.
-        if self.rebuild().is_err() {
-            self.stopped = false;
-        }
+        // The defaults built a bench in `new`, so they build the same one again (cannot fail).
+        let rebuilt = self.rebuild();
+        debug_assert!(rebuilt.is_ok(), "{rebuilt:?}");
     }
 }
