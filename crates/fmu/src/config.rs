@@ -543,6 +543,24 @@ mod tests {
     }
 
     #[test]
+    fn fis_files_for_a_kind_without_fuzzy_blocks_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let text = "[unit]\nkind = \"controller\"\nfmi = \"2.0\"\nstep_s = 0.01\n[controller]\nkind = \"pi\"\nroad_fis = \"x.fis\"\n";
+        let c = UnitConfig::parse(text, Path::new("a.toml")).unwrap();
+        let Err(e) = c.build(dir.path()) else {
+            panic!("built")
+        };
+        assert!(e.contains("no fuzzy blocks"), "{e}");
+        // A misspelt parameter is named.
+        let text = "[unit]\nkind = \"controller\"\nfmi = \"2.0\"\nstep_s = 0.01\n[controller]\nkind = \"pi\"\n[controller.params]\nkp_barr = 1.0\n";
+        let c = UnitConfig::parse(text, Path::new("a.toml")).unwrap();
+        let Err(e) = c.build(dir.path()) else {
+            panic!("built")
+        };
+        assert!(e.contains("kp_barr"), "{e}");
+    }
+
+    #[test]
     fn token_depends_on_the_text() {
         let a = token("a");
         assert_eq!(a, token("a"));

@@ -309,6 +309,12 @@ impl ControllerModel {
             let plan = ControllerPlan::new(config.clone()).map_err(|e| e.to_string())?;
             plan.paper_systems().map(|(r, p)| (r.clone(), p.clone()))
         } else {
+            if section.road_fis.is_some() || section.pressure_fis.is_some() {
+                return Err(format!(
+                    "[controller] kind = \"{}\" has no fuzzy blocks: remove road_fis / pressure_fis",
+                    section.kind
+                ));
+            }
             None
         };
         let controller = build(&config, systems.as_ref())?;
