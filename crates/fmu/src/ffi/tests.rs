@@ -47,6 +47,16 @@ fn vr(vars: &[Variable], name: &str) -> u32 {
 
 type Log = Mutex<Vec<(c_int, String)>>;
 
+/// The tests of this module run one at a time: the RSS measure of the lifecycle test must not
+/// see another test's allocations.
+static SERIAL: Mutex<()> = Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 unsafe extern "C" fn capture(
     env: *mut c_void,
     status: c_int,
@@ -114,6 +124,7 @@ fn messages(log: &Log) -> String {
 
 #[test]
 fn out_of_range_parameter_is_an_error_with_a_logged_message() {
+    let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let tok = resources(dir.path(), ControllerKind::PaperFuzzy, FmiVersion::V3, true);
     let vars = variables(dir.path());
@@ -184,6 +195,7 @@ fn out_of_range_parameter_is_an_error_with_a_logged_message() {
 
 #[test]
 fn missing_fis_fails_instantiation_and_names_the_file() {
+    let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let tok = resources(
         dir.path(),
@@ -210,6 +222,7 @@ fn missing_fis_fails_instantiation_and_names_the_file() {
 
 #[test]
 fn wrong_token_version_or_resources_fail_instantiation() {
+    let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let tok = resources(dir.path(), ControllerKind::Pi, FmiVersion::V3, true);
     let log = Log::default();
@@ -256,6 +269,7 @@ fn wrong_token_version_or_resources_fail_instantiation() {
 
 #[test]
 fn null_pointers_are_errors_not_crashes() {
+    let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let tok = resources(dir.path(), ControllerKind::Pi, FmiVersion::V2, true);
     let f = no_logger();
@@ -361,6 +375,7 @@ fn braking_inputs(n: usize, demand_pa: f64) -> Vec<[f64; 3]> {
 
 #[test]
 fn nan_inputs_give_a_finite_command_and_the_fault_flag() {
+    let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let tok = resources(dir.path(), ControllerKind::PaperFuzzy, FmiVersion::V2, true);
     let vars = variables(dir.path());
@@ -379,6 +394,7 @@ fn nan_inputs_give_a_finite_command_and_the_fault_flag() {
 
 #[test]
 fn two_instances_in_one_process_are_independent() {
+    let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let tok = resources(dir.path(), ControllerKind::PaperFuzzy, FmiVersion::V2, true);
     let vars = variables(dir.path());
@@ -415,6 +431,7 @@ fn rss_bytes() -> u64 {
 
 #[test]
 fn a_thousand_instantiate_reset_free_cycles_do_not_leak() {
+    let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let tok = resources(dir.path(), ControllerKind::PaperFuzzy, FmiVersion::V3, true);
     let vars = variables(dir.path());
@@ -472,6 +489,7 @@ fn a_thousand_instantiate_reset_free_cycles_do_not_leak() {
 
 #[test]
 fn lifecycle_order_is_checked() {
+    let _serial = serial();
     let dir = tempfile::tempdir().unwrap();
     let tok = resources(dir.path(), ControllerKind::Bosch, FmiVersion::V3, true);
     let log = Log::default();
@@ -586,6 +604,7 @@ fn lifecycle_order_is_checked() {
 
 #[test]
 fn resource_uris() {
+    let _serial = serial();
     use super::uri_to_path;
     assert_eq!(
         uri_to_path("file:///tmp/x/resources").unwrap(),
@@ -607,6 +626,7 @@ fn resource_uris() {
 
 #[test]
 fn terminate_is_accepted_before_initialisation() {
+    let _serial = serial();
     // fmpy and other importers terminate before freeing, whatever the state.
     let dir = tempfile::tempdir().unwrap();
     let tok = resources(dir.path(), ControllerKind::Pi, FmiVersion::V2, true);
