@@ -2,6 +2,7 @@
 
 mod console;
 mod fis;
+mod fmu;
 mod output;
 mod r13h;
 mod rig;
