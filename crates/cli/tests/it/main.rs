@@ -1,15 +1,12 @@
-//! End-to-end tests of the `absbench` binary (one integration-test binary for the crate).
+//! End-to-end tests of the `absbench` binary (those against the wall clock are in `tests/realtime`).
 
-mod console;
 mod fis;
 mod fmu;
 mod output;
 mod r13h;
-mod rig;
 mod robust;
 mod signals;
 mod sim;
 mod sweep;
 mod tune;
 mod util;
-mod virtual_bench;

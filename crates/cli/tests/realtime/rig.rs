@@ -170,10 +170,9 @@ fn real_time_over_udp_is_faithful_to_the_offline_run() {
         // Real-time noise: a run's trajectory parts from the offline one within a few control
         // periods; a shared 2-core machine also stalls processes now and then. One more try is
         // given; both results are reported when both miss. The slip median is held to 0.03
-        // here: this binary runs the other CLI tests (the paper's, on every core) beside this
-        // one, and under that load the median on wet asphalt moved by 0.011. The 0.01 of the
-        // specification is tested by `absbench-rig`'s own test binary, where nothing runs
-        // beside it (`real_time_over_udp_to_another_process_is_faithful`).
+        // here, two processes and the CLI's start-up on two cores (under load the median on
+        // wet asphalt was seen to move by 0.011); the 0.01 of the specification is tested by
+        // `absbench-rig`'s own test binary (`real_time_over_udp_to_another_process_is_faithful`).
         let mut misses = Vec::new();
         for attempt in 0..2 {
             let bench = VirtualBench::spawn_with(absbench_rt(), &s, &["--once"]);
