@@ -2,7 +2,8 @@
 //!
 //! Subcommands: `paper` (the paper's tests, figures and report), `run`, `compare`, `r13h` (the
 //! R13-H Annex 6 suite), `sweep` (`run`, `merge`, `plot`), `tune`, `rig` (the main application in
-//! real time), `virtual-bench` (a bench over UDP), `console` (the bench console, a web page) and `fis` (`eval`, `check`, `surface`, `bench`).
+//! real time), `virtual-bench` (a bench over UDP), `console` (the bench console, a web page),
+//! `fmu export` (FMI Co-Simulation units) and `fis` (`eval`, `check`, `surface`, `bench`).
 //! Every error is printed as one message that names the file, the line and the problem, and exits
 //! with code 2.
 
