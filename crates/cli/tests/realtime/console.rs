@@ -12,7 +12,8 @@ use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
 
-use crate::util::{VirtualBench, absbench, repo_root, run};
+use crate::bench::VirtualBench;
+use crate::util::{absbench, repo_root, run};
 use crate::virtual_bench::REAL_TIME;
 
 fn serial() -> std::sync::MutexGuard<'static, ()> {

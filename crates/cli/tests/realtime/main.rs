@@ -6,6 +6,7 @@
 //! `tests/it` use every core), and each of them takes `virtual_bench::REAL_TIME`, so that two
 //! of them never run at once either.
 
+mod bench;
 mod console;
 mod rig;
 // The helpers of `tests/it`, shared; not every one is used here.

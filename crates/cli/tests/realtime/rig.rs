@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::util::{VirtualBench, absbench, repo_root, run};
+use crate::bench::VirtualBench;
+use crate::util::{absbench, repo_root, run};
 use crate::virtual_bench::REAL_TIME;
 
 fn serial() -> std::sync::MutexGuard<'static, ()> {

@@ -13,7 +13,8 @@ use absbench_link::{
 use absbench_plant::Setpoints;
 use absbench_sim::Scenario;
 
-use crate::util::{VirtualBench, absbench, repo_root, run};
+use crate::bench::VirtualBench;
+use crate::util::{absbench, repo_root, run};
 
 /// Held by every test that runs a bench or a real-time loop.
 pub static REAL_TIME: Mutex<()> = Mutex::new(());
