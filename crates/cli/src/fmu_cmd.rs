@@ -309,5 +309,9 @@ fn pack(
     // would not instantiate is never written.
     absbench_fmu::pack::pack(out, unit, library, files)
         .map(|_| ())
-        .map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))
+        .map_err(|e| match e {
+            // Its message starts with the path already.
+            absbench_fmu::pack::PackError::NotAFile(..) => anyhow::anyhow!("{e}"),
+            e => anyhow::anyhow!("{}: {e}", out.display()),
+        })
 }

@@ -42,6 +42,14 @@ pub enum PackError {
     /// The configuration or the unit it describes is invalid.
     #[error("{0}")]
     Unit(String),
+    /// The output path exists and is not a regular file (a folder, a device, a pipe): renaming
+    /// the archive over it would replace that node, so it is refused before anything is written.
+    #[error(
+        "{}: exists and is not a regular file ({}); the FMU would replace it: give a file name",
+        .0.display(),
+        .1
+    )]
+    NotAFile(PathBuf, &'static str),
     /// Writing failed (the message names the file; a full disk shows as "No space left on device").
     #[error("cannot write {}: {source}", path.display())]
     Write {
@@ -140,6 +148,40 @@ pub fn stage_resources(
     Ok(files)
 }
 
+/// An existing `out` must be a regular file (or a link to one): the finished archive is renamed
+/// over it, which would otherwise replace a folder's entry, a device node or a pipe.
+fn check_output(out: &Path) -> Result<(), PackError> {
+    let Ok(meta) = std::fs::metadata(out) else {
+        return Ok(()); // absent (or unreadable: the write reports it)
+    };
+    if meta.is_file() {
+        return Ok(());
+    }
+    let what = if meta.is_dir() {
+        "a folder"
+    } else {
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::FileTypeExt;
+            let t = meta.file_type();
+            if t.is_char_device() || t.is_block_device() {
+                "a device"
+            } else if t.is_fifo() {
+                "a pipe"
+            } else if t.is_socket() {
+                "a socket"
+            } else {
+                "not a file"
+            }
+        }
+        #[cfg(not(unix))]
+        {
+            "not a file"
+        }
+    };
+    Err(PackError::NotAFile(out.to_path_buf(), what))
+}
+
 /// Writes the FMU for `config` to `out`: `library` is the built shared library, `resources`
 /// the files the unit needs in `resources/` (its `.fis` files, its scenario and curves).
 ///
@@ -155,6 +197,7 @@ pub fn pack(
     if !library.is_file() {
         return Err(PackError::LibraryMissing(library.to_path_buf()));
     }
+    check_output(out)?;
     config.check().map_err(PackError::Unit)?;
     let version = config.fmi_version().map_err(PackError::Unit)?;
     let text = config.to_toml().map_err(PackError::Unit)?;

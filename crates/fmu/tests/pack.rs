@@ -164,6 +164,34 @@ fn unwritable_output_is_an_error_naming_the_folder() {
 }
 
 #[test]
+fn an_output_that_is_not_a_regular_file_is_refused_and_left_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = ControllerConfig::default_for(ControllerKind::Pi);
+    let (unit, files) = UnitConfig::controller(&cfg, FmiVersion::V2).unwrap();
+    // A folder.
+    let e = pack(dir.path(), &unit, &library(), &files).unwrap_err();
+    assert!(matches!(e, PackError::NotAFile(_, "a folder")), "{e}");
+    // A named pipe (as a device node would be): renaming over it would replace the node.
+    let fifo = dir.path().join("pipe.fmu");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    if made.is_ok_and(|s| s.success()) {
+        let e = pack(&fifo, &unit, &library(), &files).unwrap_err();
+        assert!(matches!(e, PackError::NotAFile(_, "a pipe")), "{e}");
+        assert!(e.to_string().contains("pipe.fmu"), "{e}");
+        use std::os::unix::fs::FileTypeExt;
+        let t = std::fs::symlink_metadata(&fifo).unwrap().file_type();
+        assert!(t.is_fifo(), "the pipe was replaced");
+        // Nothing else was left in the folder.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+    // An existing regular file is replaced whole (the documented behaviour).
+    let old = dir.path().join("old.fmu");
+    std::fs::write(&old, b"old").unwrap();
+    pack(&old, &unit, &library(), &files).unwrap();
+    assert!(entries(&old).contains(&"modelDescription.xml".to_owned()));
+}
+
+#[test]
 fn bad_resource_names_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = ControllerConfig::default_for(ControllerKind::Pi);

@@ -382,6 +382,20 @@ fn errors_exit_2_naming_the_flag_or_the_file() {
         ],
         &["--fis-dir", "pi"],
     );
+    // `--out` a folder: refused, and the folder left alone.
+    check(
+        &[
+            "controller",
+            "--kind",
+            "pi",
+            "--library",
+            lib,
+            "--out",
+            fis_s,
+        ],
+        &["exists and is not a regular file (a folder)"],
+    );
+    assert!(fis.join("road_type.fis").is_file());
     // A .fis that does not parse.
     write(&fis, "pressure.fis", "[System]\nName='broken\n");
     check(
@@ -396,7 +410,7 @@ fn errors_exit_2_naming_the_flag_or_the_file() {
             "--out",
             out,
         ],
-        &["pressure.fis"],
+        &["pressure.fis", "line 2"],
     );
     // The library not found: --library, the environment variable.
     check(
