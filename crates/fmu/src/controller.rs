@@ -28,6 +28,7 @@ use absbench_control::{
 use absbench_core::{Controller, Measurement, Signals, Truth};
 
 use crate::config::{ControllerSection, ModelSection};
+use crate::param_docs::parameter_description;
 use crate::{Causality, Model, VarType, Variable};
 
 /// The unit of a variable from its name's suffix (SI, as the codebase names them).
@@ -358,20 +359,18 @@ impl ControllerModel {
         let mut model = section.model;
         for (i, f) in MODEL_FIELDS.iter().enumerate() {
             let v = *model_field(&mut model, i);
-            push(
-                &format!("model.{f}"),
-                Causality::Parameter,
-                VarType::Real,
-                v,
-                "The controller's model of the bench",
-            );
+            let name = format!("model.{f}");
+            let d = parameter_description(kind.name(), &name)
+                .unwrap_or("The controller's model of the bench");
+            push(&name, Causality::Parameter, VarType::Real, v, d);
             params.push(ParamPath::Model(i));
         }
         let mut flat = Vec::new();
         flatten(&table, &mut Vec::new(), &mut flat);
         for (path, ty, v) in flat {
             let name = format!("params.{}", path.join("."));
-            push(&name, Causality::Parameter, ty, v, "Controller parameter");
+            let d = parameter_description(kind.name(), &name).unwrap_or("Controller parameter");
+            push(&name, Causality::Parameter, ty, v, d);
             params.push(ParamPath::Params(path));
         }
         let values: Vec<f64> = variables.iter().map(|v| v.start).collect();

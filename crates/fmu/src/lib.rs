@@ -162,3 +162,4 @@ pub mod controller;
 pub mod description;
 mod ffi;
 pub mod pack;
+pub mod param_docs;

@@ -246,3 +246,40 @@ fn token_ties_the_description_to_the_resources() {
     let (unit2, _) = UnitConfig::controller(&other, FmiVersion::V2).unwrap();
     assert_ne!(a, token(&unit2.to_toml().unwrap()));
 }
+
+#[test]
+fn every_parameter_of_every_kind_has_its_own_description() {
+    for kind in ControllerKind::ALL_WITH_TUNED {
+        let vars = variables(kind);
+        let params: Vec<&Variable> = vars
+            .iter()
+            .filter(|v| v.causality == Causality::Parameter)
+            .collect();
+        assert!(
+            !params.is_empty() || kind == ControllerKind::None,
+            "{kind:?}"
+        );
+        for v in params {
+            assert!(
+                absbench_fmu::param_docs::parameter_description(kind.name(), &v.name).is_some(),
+                "{kind:?}: {} has no description of its own",
+                v.name
+            );
+            assert!(
+                v.description.len() > 20
+                    && v.description != "Controller parameter"
+                    && v.description != "The controller's model of the bench",
+                "{kind:?}: {}: {:?}",
+                v.name,
+                v.description
+            );
+        }
+    }
+    // The description reaches the XML.
+    let xml = describe(FmiVersion::V2, &variables(ControllerKind::Pi));
+    assert!(
+        decl(&xml, "params.kp_bar").contains("Proportional gain"),
+        "{}",
+        decl(&xml, "params.kp_bar")
+    );
+}
