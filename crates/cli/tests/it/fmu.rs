@@ -345,6 +345,23 @@ fn errors_exit_2_naming_the_flag_or_the_file() {
         ],
         &["no-such-scenario.toml"],
     );
+    // A scenario whose CSV friction curve is missing: the scenario's line and the CSV's name.
+    let no_csv = write(
+        dir.path(),
+        "no-csv.toml",
+        "name = \"c\"\ninitial_speed_mps = 27.2\nduration_s = 5.0\n[[surface]]\nfrom_s = 0.0\ncsv = \"nope.csv\"\n",
+    );
+    check(
+        &[
+            "bench",
+            no_csv.to_str().unwrap(),
+            "--library",
+            lib,
+            "--out",
+            out,
+        ],
+        &["no-csv.toml:6", "nope.csv"],
+    );
     // A missing .fis in --fis-dir, a --fis-dir for a kind without one.
     let fis = dir.path().join("fis");
     std::fs::create_dir(&fis).unwrap();
