@@ -116,6 +116,17 @@ def case_int_bool_on_real(u):
     else:
         expect_error(u, "getInteger on a Real", lambda: u.fmu.getInteger(vr), logged=v.name)
     expect_error(u, "getBoolean on a Real", lambda: u.fmu.getBoolean(vr), logged=v.name)
+    # And the reverse: a Real written into an Integer or a Boolean parameter, a Boolean into an
+    # Integer one.
+    set_real = u.fmu.setFloat64 if u.v3 else u.fmu.setReal
+    for p in params(u):
+        kind = u._kind(p.name)
+        if kind == "real":
+            continue
+        pvr = [p.valueReference]
+        expect_error(u, f"setReal on {p.name}", lambda: set_real(pvr, [1.5]), logged=p.name)
+        if kind == "int":
+            expect_error(u, f"setBoolean on {p.name}", lambda: u.fmu.setBoolean(pvr, [True]), logged=p.name)
 
 
 def case_step_errors(u):
