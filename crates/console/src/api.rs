@@ -52,6 +52,13 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for JsonBody<T> {
         } else {
             &bytes
         };
+        // Every body of this API is a JSON object: serde would also take an array for a struct
+        // (`[]` as `{}`, `["text"]` as `{text}`), which no client means.
+        if bytes.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'{') {
+            return Err(ApiError::bad_request(
+                "the request body is not the JSON expected: give a JSON object, `{...}`",
+            ));
+        }
         serde_json::from_slice(bytes).map(JsonBody).map_err(|e| {
             ApiError::bad_request(format!("the request body is not the JSON expected: {e}"))
         })
@@ -295,6 +302,24 @@ struct ControlBody {
     name: Option<String>,
 }
 
+/// A character of a console's name that other consoles may be shown: no control characters, and
+/// none of the invisible format characters (bidirectional overrides and isolates, zero-width
+/// joiners, the byte-order mark) that would make "alice" read as someone else's name.
+fn shown_safely(c: char) -> bool {
+    !c.is_control()
+        && !matches!(
+            c,
+            '\u{00AD}'
+                | '\u{061C}'
+                | '\u{180E}'
+                | '\u{200B}'..='\u{200F}'
+                | '\u{202A}'..='\u{202E}'
+                | '\u{2060}'..='\u{206F}'
+                | '\u{FEFF}'
+                | '\u{FFF9}'..='\u{FFFB}'
+        )
+}
+
 fn held_message(name: &str, since_s: f64) -> String {
     format!(
         "the bench is controlled by another console ({name}, since {}); you can watch, not control",
@@ -308,7 +333,7 @@ async fn take_control(State(st): St, JsonBody(b): JsonBody<ControlBody>) -> ApiR
         .as_deref()
         .unwrap_or("a console")
         .chars()
-        .filter(|c| !c.is_control())
+        .filter(|c| shown_safely(*c))
         .take(60)
         .collect();
     let name = if name.trim().is_empty() {

@@ -913,3 +913,54 @@ async fn viewers_over_websocket_get_hello_backlog_rows_and_end() {
         .unwrap()
         .unwrap();
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bodies_must_be_json_objects() {
+    let s = server(None);
+    for body in ["[]", "[\"x\"]", "\"text\"", "5", "null"] {
+        for uri in [
+            "/api/control",
+            "/api/scenarios/validate",
+            "/api/runs",
+            "/api/fis/surface",
+        ] {
+            let (st, v, _) = call_raw(
+                &s,
+                "POST",
+                uri,
+                Body::from(body),
+                &[("content-type", "application/json")],
+            )
+            .await;
+            assert_eq!(st, StatusCode::BAD_REQUEST, "{uri} {body}: {v}");
+            assert!(error_of(&v).contains("JSON object"), "{uri} {body}: {v}");
+        }
+    }
+    // Nobody took the control with the array body above.
+    lease(&s, "alice").await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_consoles_name_cannot_hide_behind_invisible_characters() {
+    let s = server(None);
+    let (st, v, _) = call(
+        &s,
+        "POST",
+        "/api/control",
+        Some(json!({"name": "\u{202E}ecila\u{200B}\u{2066}\u{FEFF}\u{7}"})),
+        &[],
+    )
+    .await;
+    assert_eq!(st, StatusCode::OK, "{v}");
+    assert_eq!(v["name"], "ecila");
+    let (st, v, _) = call(
+        &s,
+        "POST",
+        "/api/control",
+        Some(json!({"name": "bob"})),
+        &[],
+    )
+    .await;
+    assert_eq!(st, StatusCode::CONFLICT);
+    assert!(error_of(&v).contains("(ecila, since "), "{v}");
+}
