@@ -74,6 +74,12 @@ test("a: pick Fig. 14, start it, live points arrive, the summary matches absbenc
     await takeControl(page);
     await pickExample(page, FIG14);
     await shot(page, "a1-editor-fig14");
+    // the bench's ranges read as a person writes them: no raw parameter names, units with the values
+    const ranges = await page.$$eval("#limits dt", (ds) => ds.map((d) => [d.textContent, d.nextElementSibling.textContent]));
+    const byName = Object.fromEntries(ranges);
+    for (const [k] of ranges) assert.ok(!/_| pa | per v$|^dt$/.test(k), `a bench range is named like a parameter: ${k}`);
+    assert.equal(byName["valve gain (pressure per volt)"], "10 bar/V");
+    assert.equal(byName["bench time step"], "0.1 ms");
 
     // real time: within the main application's real-time tolerances. Like the rig's own
     // faithfulness tests, more tries are allowed for real-time noise on a shared 2-core machine
@@ -128,6 +134,9 @@ test("a: pick Fig. 14, start it, live points arrive, the summary matches absbenc
     await page.waitForSelector("#runs-body tr[data-run-id]", { timeout: 10_000 });
     await page.click("#runs-body tr[data-run-id]");
     await until("the run's plots", async () => Number(await page.getAttribute("#result-plots", "data-points")) > 0, 15_000);
+    // the stored summary shows speeds in km/h, as the plots do, and says so
+    const speedRow = await page.$eval('#summary tr[data-key="initial_speed_mps"]', (r) => [r.cells[0].textContent, r.cells[1].textContent]);
+    assert.deepEqual(speedRow, ["initial speed (km/h)", "97.920"]);
     const ids = await page.$$eval("#runs-body tr[data-run-id]", (rs) => rs.map((r) => r.dataset.runId));
     assert.ok(ids.length >= 2, `the runs are listed (${ids})`);
     await page.selectOption("#overlay-select", ids[1]);

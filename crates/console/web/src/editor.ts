@@ -282,7 +282,8 @@ export class Editor {
       dl.append(h("dt", { text: "–" }), h("dd", { text: this.info ? "the bench gives no ranges" : "unknown (server not reachable)" }));
       return;
     }
-    for (const [k, v] of Object.entries(lim)) dl.append(h("dt", { text: prettyKey(k) }), h("dd", { class: "mono", text: prettyLimit(k, v) }));
+    for (const [k, v] of Object.entries(lim).sort(([a], [b]) => prettyKey(a).localeCompare(prettyKey(b))))
+      dl.append(h("dt", { text: prettyKey(k) }), h("dd", { class: "mono", text: prettyLimit(k, v) }));
   }
 }
 
@@ -294,8 +295,30 @@ function when(m: string | number): string {
   return `${d.getFullYear()}-${p(d.getMonth() + 1)}-${p(d.getDate())} ${p(d.getHours())}:${p(d.getMinutes())}`;
 }
 
+/** The bench's ranges as an operator names them (the unit goes with the value). */
+const LIMIT_LABELS: Record<string, string> = {
+  max_belt_speed_mps: "belt speed, at most",
+  initial_speed_mps: "initial speed, by default",
+  pressure_pa: "brake pressure",
+  normal_load_n: "normal load",
+  normal_load_rate_n_per_s: "normal load rate",
+  camber_rad: "camber angle",
+  camber_rate_rad_per_s: "camber rate",
+  slip_angle_rad: "slip angle",
+  slip_angle_rate_rad_per_s: "slip angle rate",
+  lateral_position_m: "lateral position",
+  lateral_rate_m_per_s: "lateral rate",
+  valve_max_voltage_v: "valve voltage, at most",
+  valve_pressure_per_volt_pa_per_v: "valve gain (pressure per volt)",
+  dt_s: "simulation time step",
+  bench_dt_s: "bench time step",
+  sensor_period_s: "sensor period",
+  rolling_radius_m: "rolling radius",
+};
+
 /** `max_speed_mps` → "max speed" (the unit goes with the value). */
 function prettyKey(k: string): string {
+  if (k in LIMIT_LABELS) return LIMIT_LABELS[k];
   return k.replace(/_(pa_per_v|rad_per_s|n_per_s|m_per_s|mps2|v|mps|pa|s|m|n|nm|rad|kg|hz)$/, "").replace(/_/g, " ");
 }
 
@@ -308,7 +331,7 @@ function unitOf(k: string): [number, string] {
   if (k.endsWith("_mps")) return [3.6, "km/h"];
   if (k.endsWith("_pa")) return [1e-5, "bar"];
   if (k.endsWith("_rad")) return [180 / Math.PI, "°"];
-  if (k.endsWith("period_s")) return [1000, "ms"];
+  if (k.endsWith("period_s") || k === "dt_s" || k.endsWith("_dt_s")) return [1000, "ms"];
   if (k.endsWith("_s")) return [1, "s"];
   if (k.endsWith("_m")) return [1, "m"];
   if (k.endsWith("_n")) return [1, "N"];

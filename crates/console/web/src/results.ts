@@ -166,8 +166,8 @@ const LABELS: Record<string, string> = {
   at_s: "ended at (s)",
   scenario: "scenario",
   controller: "controller",
-  initial_speed_mps: "initial speed (m/s)",
-  final_speed_mps: "final speed (m/s)",
+  initial_speed_mps: "initial speed (km/h)",
+  final_speed_mps: "final speed (km/h)",
   stopping_distance_m: "stopping distance (m)",
   stopping_time_s: "stopping time (s)",
   mean_deceleration_mps2: "mean deceleration (m/s²)",
@@ -177,12 +177,29 @@ const LABELS: Record<string, string> = {
   max_slip_above_cutout: "max slip above cut-out",
   road_type_accuracy: "road type accuracy",
   pressure_cycles_per_s: "pressure cycles (1/s)",
+  belt_speed_estimate_rmse_mps: "belt speed estimate, RMS error (km/h)",
+  mu_estimate_rmse: "µ estimate, RMS error",
+  abs_window_s: "ABS window (s)",
+  fault_time_s: "fault at (s)",
+  brake_application_s: "brake applied at (s)",
+  longest_lock_s: "longest wheel lock (s)",
+  wheel_lock_time_raw_s: "wheel lock time, raw (s)",
+  wheel_locked_above_cutout: "wheel locked above cut-out",
+  simulated_time_s: "simulated time (s)",
 };
+
+/** A summary value as shown: speeds in km/h and pressures in bar, as on the plots. */
+function shownValue(k: string, v: unknown): unknown {
+  if (typeof v !== "number") return v;
+  if (k.endsWith("_mps")) return v * 3.6;
+  if (k.endsWith("_pa")) return v * 1e-5;
+  return v;
+}
 
 const UNITS: [string, string][] = [
   ["_mps2", "m/s²"],
-  ["_mps", "m/s"],
-  ["_pa", "Pa"],
+  ["_mps", "km/h"],
+  ["_pa", "bar"],
   ["_per_s", "1/s"],
   ["_s", "s"],
   ["_m", "m"],
@@ -207,7 +224,7 @@ function renderSummary(s: Record<string, any>): HTMLElement {
     const tb = h("tbody");
     for (const k of part)
       tb.append(
-        h("tr", { "data-key": k, "data-value": String(s[k]) }, h("th", { text: LABELS[k] ?? label(k) }), h("td", { class: "mono", text: fmtNum(s[k]) })),
+        h("tr", { "data-key": k, "data-value": String(s[k]) }, h("th", { text: LABELS[k] ?? label(k) }), h("td", { class: "mono", text: fmtNum(shownValue(k, s[k])) })),
       );
     tbl.append(tb);
     wrap.append(tbl);
