@@ -53,7 +53,27 @@ impl Store {
         let root = path
             .canonicalize()
             .map_err(|e| format!("--data {}: {e}", path.display()))?;
-        Ok(Store { root })
+        let store = Store { root };
+        for sub in ["scenarios", "runs"] {
+            store
+                .sub(sub)
+                .map_err(|e| format!("--data {}: {}", path.display(), e.message))?;
+        }
+        Ok(store)
+    }
+
+    /// `DATA/scenarios` or `DATA/runs`, if it is a folder of the data folder itself: a symbolic
+    /// link to elsewhere (made after the start, too) would have the server read and write
+    /// outside `--data`, so it is refused.
+    fn sub(&self, sub: &str) -> ApiResult<PathBuf> {
+        let p = self.root.join(sub);
+        match fs::symlink_metadata(&p) {
+            Ok(m) if m.is_dir() => Ok(p),
+            Ok(_) => Err(ApiError::internal(format!(
+                "{sub} in the data folder is not a folder of its own (a symbolic link or a file): refused"
+            ))),
+            Err(e) => Err(io(&p, "reading", &e)),
+        }
     }
 
     /// The folder (resolved).
@@ -88,7 +108,7 @@ impl Store {
     /// 400 for a bad name.
     pub fn scenario_path(&self, name: &str) -> ApiResult<PathBuf> {
         let name = check_name("scenario name", name)?;
-        Ok(self.root.join("scenarios").join(format!("{name}.toml")))
+        Ok(self.sub("scenarios")?.join(format!("{name}.toml")))
     }
 
     /// The base path for a text that is not saved (its file names resolve in DATA/scenarios/).
@@ -102,7 +122,7 @@ impl Store {
     /// # Errors
     /// 500 if the folder cannot be read.
     pub fn list_scenarios(&self) -> ApiResult<Vec<Value>> {
-        let dir = self.root.join("scenarios");
+        let dir = self.sub("scenarios")?;
         let rd = fs::read_dir(&dir).map_err(|e| io(&dir, "reading", &e))?;
         let mut out: Vec<(String, f64)> = rd
             .filter_map(Result::ok)
@@ -186,7 +206,7 @@ impl Store {
     /// 400 bad id.
     pub fn run_dir(&self, id: &str) -> ApiResult<PathBuf> {
         let id = check_name("run id", id)?;
-        Ok(self.root.join("runs").join(id))
+        Ok(self.sub("runs")?.join(id))
     }
 
     fn existing_run(&self, id: &str) -> ApiResult<PathBuf> {
@@ -210,7 +230,7 @@ impl Store {
     /// # Errors
     /// 500 if the folder cannot be read.
     pub fn list_runs(&self) -> ApiResult<Vec<Value>> {
-        let dir = self.root.join("runs");
+        let dir = self.sub("runs")?;
         let rd = fs::read_dir(&dir).map_err(|e| io(&dir, "reading", &e))?;
         let mut ids: Vec<String> = rd
             .filter_map(Result::ok)

@@ -964,3 +964,64 @@ async fn a_consoles_name_cannot_hide_behind_invisible_characters() {
     assert_eq!(st, StatusCode::CONFLICT);
     assert!(error_of(&v).contains("(ecila, since "), "{v}");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_runs_or_scenarios_folder_linked_elsewhere_is_refused() {
+    // At the start: the server does not open a data folder whose runs/ leads outside.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("elsewhere");
+    std::fs::create_dir_all(&out).unwrap();
+    let data = tmp.path().join("data");
+    std::fs::create_dir_all(&data).unwrap();
+    std::os::unix::fs::symlink(&out, data.join("runs")).unwrap();
+    let e = Store::open(&data).unwrap_err();
+    assert!(
+        e.contains("runs in the data folder is not a folder of its own"),
+        "{e}"
+    );
+
+    // While serving: scenarios/ and runs/ replaced by links to elsewhere are never written or read.
+    let s = server(None);
+    let out = s._tmp.path().join("elsewhere");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("x.toml"), SCENARIO).unwrap();
+    for sub in ["scenarios", "runs"] {
+        std::fs::remove_dir_all(s.root.join(sub)).unwrap();
+        std::os::unix::fs::symlink(&out, s.root.join(sub)).unwrap();
+    }
+    let body = json!({"text": SCENARIO});
+    let (st, v, _) = call(&s, "PUT", "/api/scenarios/esc", Some(body.clone()), &[]).await;
+    assert_eq!(st, StatusCode::INTERNAL_SERVER_ERROR, "{v}");
+    assert!(
+        !out.join("esc.toml").exists(),
+        "a scenario was written outside the data folder"
+    );
+    for uri in [
+        "/api/scenarios",
+        "/api/scenarios/x",
+        "/api/runs",
+        "/api/runs/x",
+    ] {
+        let (st, v, _) = call(&s, "GET", uri, None, &[]).await;
+        assert_eq!(st, StatusCode::INTERNAL_SERVER_ERROR, "{uri}: {v}");
+        assert!(
+            error_of(&v).contains("not a folder of its own"),
+            "{uri}: {v}"
+        );
+    }
+    let alice = lease(&s, "alice").await;
+    let (st, v, _) = call(
+        &s,
+        "POST",
+        "/api/runs",
+        Some(body),
+        &[("x-absbench-lease", &alice)],
+    )
+    .await;
+    assert_eq!(st, StatusCode::INTERNAL_SERVER_ERROR, "{v}");
+    assert_eq!(
+        std::fs::read_dir(&out).unwrap().count(),
+        1,
+        "a run was written outside the data folder"
+    );
+}
