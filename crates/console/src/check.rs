@@ -80,9 +80,59 @@ pub fn file_references(text: &str) -> Vec<ProblemOut> {
     out
 }
 
+/// The named files (plain names already) that resolve outside `dir`: a symbolic link in
+/// DATA/scenarios/ pointing elsewhere is refused, never read (its parse error would show a line
+/// of the file it points to).
+fn linked_out(text: &str, dir: &Path) -> Vec<ProblemOut> {
+    let Ok(table) = toml::from_str::<toml::Table>(text) else {
+        return Vec::new();
+    };
+    let mut named: Vec<(&str, String)> = Vec::new();
+    if let Some(c) = table.get("controller").and_then(toml::Value::as_table) {
+        for key in ["road_fis", "pressure_fis"] {
+            if let Some(v) = c.get(key).and_then(toml::Value::as_str) {
+                named.push((key, v.to_owned()));
+            }
+        }
+    }
+    if let Some(list) = table.get("surface").and_then(toml::Value::as_array) {
+        for s in list {
+            if let Some(v) = s
+                .as_table()
+                .and_then(|t| t.get("csv"))
+                .and_then(toml::Value::as_str)
+            {
+                named.push(("csv", v.to_owned()));
+            }
+        }
+    }
+    let base = dir.canonicalize().ok();
+    named
+        .into_iter()
+        .filter(|(_, name)| {
+            let p = dir.join(name);
+            // Missing: the parse says so. Present: it must resolve inside the folder.
+            p.symlink_metadata().is_ok()
+                && !matches!((&base, p.canonicalize()), (Some(b), Ok(r)) if r.starts_with(b))
+        })
+        .map(|(key, name)| {
+            ProblemOut::error(
+                line_of(text, key, 1),
+                0,
+                format!(
+                    "{key} = \"{name}\": this file of the scenarios/ folder points outside the data folder: refused"
+                ),
+            )
+        })
+        .collect()
+}
+
 /// Checks `text` as a scenario read from `path` (a file under DATA/scenarios/).
 pub fn check_text(text: &str, path: &Path, runner: &dyn TestRunner, mode: RunMode) -> Checked {
-    let refs = file_references(text);
+    let mut refs = file_references(text);
+    if refs.is_empty() {
+        refs = linked_out(text, path.parent().unwrap_or(Path::new(".")));
+    }
     if !refs.is_empty() {
         return Checked {
             problems: refs,

@@ -1025,3 +1025,32 @@ async fn a_runs_or_scenarios_folder_linked_elsewhere_is_refused() {
         "a run was written outside the data folder"
     );
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_fis_file_linked_outside_the_data_folder_is_never_read() {
+    let s = server(None);
+    std::os::unix::fs::symlink(
+        s._tmp.path().join("secret.txt"),
+        s.root.join("scenarios").join("road.fis"),
+    )
+    .unwrap();
+    let text = SCENARIO.replacen(
+        "[[surface]]",
+        "[controller]\nkind = \"paper-fuzzy\"\nroad_fis = \"road.fis\"\n[[surface]]",
+        1,
+    );
+    assert_ne!(text, SCENARIO, "the scenario has a [[surface]]");
+    let (st, v, _) = call(
+        &s,
+        "POST",
+        "/api/scenarios/validate",
+        Some(json!({"text": text})),
+        &[],
+    )
+    .await;
+    assert_eq!(st, StatusCode::OK, "{v}");
+    assert_eq!(v["ok"], false, "{v}");
+    let m = v["problems"][0]["message"].as_str().unwrap();
+    assert!(m.contains("points outside the data folder: refused"), "{m}");
+    assert_eq!(v["problems"][0]["line"], 7, "{v}");
+}
