@@ -567,9 +567,36 @@ async fn run_trace(State(st): St, P(id): P<String>, Q(q): Q<TraceQuery>) -> ApiR
 async fn run_file(State(st): St, P((id, file)): P<(String, String)>) -> ApiResult<Response> {
     let st2 = Arc::clone(&st);
     let (id2, file2) = (id.clone(), file.clone());
-    let bytes = tokio::task::spawn_blocking(move || st2.store.read_file(&id2, &file2))
+    let (f, len) = tokio::task::spawn_blocking(move || st2.store.open_file(&id2, &file2))
         .await
         .map_err(|e| ApiError::internal(e.to_string()))??;
+    // Streamed in 64-KiB chunks from a blocking thread, at most 4 ahead of the client: a large
+    // trace is never held whole in memory, however many download it at once.
+    let (tx, rx) = tokio::sync::mpsc::channel::<std::io::Result<Bytes>>(4);
+    tokio::task::spawn_blocking(move || {
+        use std::io::Read;
+        let mut f = f;
+        loop {
+            let mut buf = vec![0_u8; 64 * 1024];
+            let sent = match f.read(&mut buf) {
+                Ok(0) => break,
+                Ok(n) => {
+                    buf.truncate(n);
+                    tx.blocking_send(Ok(Bytes::from(buf)))
+                }
+                Err(e) => {
+                    let _ = tx.blocking_send(Err(e));
+                    break;
+                }
+            };
+            if sent.is_err() {
+                break; // the client went away
+            }
+        }
+    });
+    let stream = futures_util::stream::unfold(rx, |mut rx| async move {
+        rx.recv().await.map(|chunk| (chunk, rx))
+    });
     let mime = match file.rsplit('.').next() {
         Some("csv") => "text/csv; charset=utf-8",
         Some("json") => "application/json",
@@ -579,8 +606,9 @@ async fn run_file(State(st): St, P((id, file)): P<(String, String)>) -> ApiResul
         Some("svg") => "image/svg+xml",
         _ => "application/octet-stream",
     };
-    let mut r = (StatusCode::OK, bytes).into_response();
+    let mut r = (StatusCode::OK, axum::body::Body::from_stream(stream)).into_response();
     let h = r.headers_mut();
+    h.insert(header::CONTENT_LENGTH, HeaderValue::from(len));
     h.insert(header::CONTENT_TYPE, HeaderValue::from_static(mime));
     if let Ok(v) = HeaderValue::from_str(&format!("attachment; filename=\"{id}-{file}\"")) {
         h.insert(header::CONTENT_DISPOSITION, v);

@@ -294,11 +294,11 @@ impl Store {
         Ok(json!({"id": id, "summary": Self::summary(&d), "files": files}))
     }
 
-    /// One file of run `id` (it must be one of [`Store::files`]).
+    /// One file of run `id`, opened for streaming, with its length (it must be one of [`Store::files`]).
     ///
     /// # Errors
-    /// 400 bad names, 404 no such run or file.
-    pub fn read_file(&self, id: &str, file: &str) -> ApiResult<Vec<u8>> {
+    /// 400 bad names, 404 no such run or file, 500 unreadable.
+    pub fn open_file(&self, id: &str, file: &str) -> ApiResult<(fs::File, u64)> {
         let file = check_name("file name", file)?;
         let files = self.files(id)?;
         if !files.iter().any(|f| f == file) {
@@ -307,7 +307,9 @@ impl Store {
             )));
         }
         let p = self.inside(&self.run_dir(id)?.join(file))?;
-        read_bounded(&p, MAX_READ_BYTES)
+        let f = fs::File::open(&p).map_err(|e| io(&p, "opening", &e))?;
+        let len = f.metadata().map_err(|e| io(&p, "reading", &e))?.len();
+        Ok((f, len))
     }
 
     /// The trace of run `id` for plotting: the named channels, every `stride`-th row so that at

@@ -1054,3 +1054,36 @@ async fn a_fis_file_linked_outside_the_data_folder_is_never_read() {
     assert!(m.contains("points outside the data folder: refused"), "{m}");
     assert_eq!(v["problems"][0]["line"], 7, "{v}");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_large_file_downloads_streamed_not_refused() {
+    let s = server(None);
+    let dir = s.root.join("runs").join("20260101-000000-big");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("summary.json"), "{}").unwrap();
+    // A sparse 600-MiB trace: more than a download may hold in memory.
+    let len: u64 = 600 * 1024 * 1024;
+    std::fs::File::create(dir.join("trace.csv"))
+        .unwrap()
+        .set_len(len)
+        .unwrap();
+    let req = Request::builder()
+        .uri("/api/runs/20260101-000000-big/files/trace.csv")
+        .body(Body::empty())
+        .unwrap();
+    let resp = absbench_console::api::router(Arc::clone(&s.state))
+        .oneshot(req)
+        .await
+        .unwrap();
+    assert_eq!(resp.status(), StatusCode::OK);
+    assert_eq!(resp.headers()["content-length"], len.to_string().as_str());
+    // Its first chunk arrives without the whole file being read; then the client goes away.
+    let mut body = resp.into_body();
+    let first = body.frame().await.unwrap().unwrap().into_data().unwrap();
+    assert!(
+        !first.is_empty() && first.len() <= 64 * 1024,
+        "{}",
+        first.len()
+    );
+    assert!(first.iter().all(|b| *b == 0));
+}
