@@ -52,6 +52,13 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for JsonBody<T> {
         } else {
             &bytes
         };
+        // Every body of this API is a JSON object: serde would also take an array for a struct
+        // (`[]` as `{}`, `["text"]` as `{text}`), which no client means.
+        if bytes.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'{') {
+            return Err(ApiError::bad_request(
+                "the request body is not the JSON expected: give a JSON object, `{...}`",
+            ));
+        }
         serde_json::from_slice(bytes).map(JsonBody).map_err(|e| {
             ApiError::bad_request(format!("the request body is not the JSON expected: {e}"))
         })
@@ -295,6 +302,24 @@ struct ControlBody {
     name: Option<String>,
 }
 
+/// A character of a console's name that other consoles may be shown: no control characters, and
+/// none of the invisible format characters (bidirectional overrides and isolates, zero-width
+/// joiners, the byte-order mark) that would make "alice" read as someone else's name.
+fn shown_safely(c: char) -> bool {
+    !c.is_control()
+        && !matches!(
+            c,
+            '\u{00AD}'
+                | '\u{061C}'
+                | '\u{180E}'
+                | '\u{200B}'..='\u{200F}'
+                | '\u{202A}'..='\u{202E}'
+                | '\u{2060}'..='\u{206F}'
+                | '\u{FEFF}'
+                | '\u{FFF9}'..='\u{FFFB}'
+        )
+}
+
 fn held_message(name: &str, since_s: f64) -> String {
     format!(
         "the bench is controlled by another console ({name}, since {}); you can watch, not control",
@@ -308,7 +333,7 @@ async fn take_control(State(st): St, JsonBody(b): JsonBody<ControlBody>) -> ApiR
         .as_deref()
         .unwrap_or("a console")
         .chars()
-        .filter(|c| !c.is_control())
+        .filter(|c| shown_safely(*c))
         .take(60)
         .collect();
     let name = if name.trim().is_empty() {
@@ -542,9 +567,36 @@ async fn run_trace(State(st): St, P(id): P<String>, Q(q): Q<TraceQuery>) -> ApiR
 async fn run_file(State(st): St, P((id, file)): P<(String, String)>) -> ApiResult<Response> {
     let st2 = Arc::clone(&st);
     let (id2, file2) = (id.clone(), file.clone());
-    let bytes = tokio::task::spawn_blocking(move || st2.store.read_file(&id2, &file2))
+    let (f, len) = tokio::task::spawn_blocking(move || st2.store.open_file(&id2, &file2))
         .await
         .map_err(|e| ApiError::internal(e.to_string()))??;
+    // Streamed in 64-KiB chunks from a blocking thread, at most 4 ahead of the client: a large
+    // trace is never held whole in memory, however many download it at once.
+    let (tx, rx) = tokio::sync::mpsc::channel::<std::io::Result<Bytes>>(4);
+    tokio::task::spawn_blocking(move || {
+        use std::io::Read;
+        let mut f = f;
+        loop {
+            let mut buf = vec![0_u8; 64 * 1024];
+            let sent = match f.read(&mut buf) {
+                Ok(0) => break,
+                Ok(n) => {
+                    buf.truncate(n);
+                    tx.blocking_send(Ok(Bytes::from(buf)))
+                }
+                Err(e) => {
+                    let _ = tx.blocking_send(Err(e));
+                    break;
+                }
+            };
+            if sent.is_err() {
+                break; // the client went away
+            }
+        }
+    });
+    let stream = futures_util::stream::unfold(rx, |mut rx| async move {
+        rx.recv().await.map(|chunk| (chunk, rx))
+    });
     let mime = match file.rsplit('.').next() {
         Some("csv") => "text/csv; charset=utf-8",
         Some("json") => "application/json",
@@ -554,8 +606,9 @@ async fn run_file(State(st): St, P((id, file)): P<(String, String)>) -> ApiResul
         Some("svg") => "image/svg+xml",
         _ => "application/octet-stream",
     };
-    let mut r = (StatusCode::OK, bytes).into_response();
+    let mut r = (StatusCode::OK, axum::body::Body::from_stream(stream)).into_response();
     let h = r.headers_mut();
+    h.insert(header::CONTENT_LENGTH, HeaderValue::from(len));
     h.insert(header::CONTENT_TYPE, HeaderValue::from_static(mime));
     if let Ok(v) = HeaderValue::from_str(&format!("attachment; filename=\"{id}-{file}\"")) {
         h.insert(header::CONTENT_DISPOSITION, v);

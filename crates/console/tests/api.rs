@@ -913,3 +913,177 @@ async fn viewers_over_websocket_get_hello_backlog_rows_and_end() {
         .unwrap()
         .unwrap();
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bodies_must_be_json_objects() {
+    let s = server(None);
+    for body in ["[]", "[\"x\"]", "\"text\"", "5", "null"] {
+        for uri in [
+            "/api/control",
+            "/api/scenarios/validate",
+            "/api/runs",
+            "/api/fis/surface",
+        ] {
+            let (st, v, _) = call_raw(
+                &s,
+                "POST",
+                uri,
+                Body::from(body),
+                &[("content-type", "application/json")],
+            )
+            .await;
+            assert_eq!(st, StatusCode::BAD_REQUEST, "{uri} {body}: {v}");
+            assert!(error_of(&v).contains("JSON object"), "{uri} {body}: {v}");
+        }
+    }
+    // Nobody took the control with the array body above.
+    lease(&s, "alice").await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_consoles_name_cannot_hide_behind_invisible_characters() {
+    let s = server(None);
+    let (st, v, _) = call(
+        &s,
+        "POST",
+        "/api/control",
+        Some(json!({"name": "\u{202E}ecila\u{200B}\u{2066}\u{FEFF}\u{7}"})),
+        &[],
+    )
+    .await;
+    assert_eq!(st, StatusCode::OK, "{v}");
+    assert_eq!(v["name"], "ecila");
+    let (st, v, _) = call(
+        &s,
+        "POST",
+        "/api/control",
+        Some(json!({"name": "bob"})),
+        &[],
+    )
+    .await;
+    assert_eq!(st, StatusCode::CONFLICT);
+    assert!(error_of(&v).contains("(ecila, since "), "{v}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_runs_or_scenarios_folder_linked_elsewhere_is_refused() {
+    // At the start: the server does not open a data folder whose runs/ leads outside.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("elsewhere");
+    std::fs::create_dir_all(&out).unwrap();
+    let data = tmp.path().join("data");
+    std::fs::create_dir_all(&data).unwrap();
+    std::os::unix::fs::symlink(&out, data.join("runs")).unwrap();
+    let e = Store::open(&data).unwrap_err();
+    assert!(
+        e.contains("runs in the data folder is not a folder of its own"),
+        "{e}"
+    );
+
+    // While serving: scenarios/ and runs/ replaced by links to elsewhere are never written or read.
+    let s = server(None);
+    let out = s._tmp.path().join("elsewhere");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("x.toml"), SCENARIO).unwrap();
+    for sub in ["scenarios", "runs"] {
+        std::fs::remove_dir_all(s.root.join(sub)).unwrap();
+        std::os::unix::fs::symlink(&out, s.root.join(sub)).unwrap();
+    }
+    let body = json!({"text": SCENARIO});
+    let (st, v, _) = call(&s, "PUT", "/api/scenarios/esc", Some(body.clone()), &[]).await;
+    assert_eq!(st, StatusCode::INTERNAL_SERVER_ERROR, "{v}");
+    assert!(
+        !out.join("esc.toml").exists(),
+        "a scenario was written outside the data folder"
+    );
+    for uri in [
+        "/api/scenarios",
+        "/api/scenarios/x",
+        "/api/runs",
+        "/api/runs/x",
+    ] {
+        let (st, v, _) = call(&s, "GET", uri, None, &[]).await;
+        assert_eq!(st, StatusCode::INTERNAL_SERVER_ERROR, "{uri}: {v}");
+        assert!(
+            error_of(&v).contains("not a folder of its own"),
+            "{uri}: {v}"
+        );
+    }
+    let alice = lease(&s, "alice").await;
+    let (st, v, _) = call(
+        &s,
+        "POST",
+        "/api/runs",
+        Some(body),
+        &[("x-absbench-lease", &alice)],
+    )
+    .await;
+    assert_eq!(st, StatusCode::INTERNAL_SERVER_ERROR, "{v}");
+    assert_eq!(
+        std::fs::read_dir(&out).unwrap().count(),
+        1,
+        "a run was written outside the data folder"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_fis_file_linked_outside_the_data_folder_is_never_read() {
+    let s = server(None);
+    std::os::unix::fs::symlink(
+        s._tmp.path().join("secret.txt"),
+        s.root.join("scenarios").join("road.fis"),
+    )
+    .unwrap();
+    let text = SCENARIO.replacen(
+        "[[surface]]",
+        "[controller]\nkind = \"paper-fuzzy\"\nroad_fis = \"road.fis\"\n[[surface]]",
+        1,
+    );
+    assert_ne!(text, SCENARIO, "the scenario has a [[surface]]");
+    let (st, v, _) = call(
+        &s,
+        "POST",
+        "/api/scenarios/validate",
+        Some(json!({"text": text})),
+        &[],
+    )
+    .await;
+    assert_eq!(st, StatusCode::OK, "{v}");
+    assert_eq!(v["ok"], false, "{v}");
+    let m = v["problems"][0]["message"].as_str().unwrap();
+    assert!(m.contains("points outside the data folder: refused"), "{m}");
+    assert_eq!(v["problems"][0]["line"], 7, "{v}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_large_file_downloads_streamed_not_refused() {
+    let s = server(None);
+    let dir = s.root.join("runs").join("20260101-000000-big");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("summary.json"), "{}").unwrap();
+    // A sparse 600-MiB trace: more than a download may hold in memory.
+    let len: u64 = 600 * 1024 * 1024;
+    std::fs::File::create(dir.join("trace.csv"))
+        .unwrap()
+        .set_len(len)
+        .unwrap();
+    let req = Request::builder()
+        .uri("/api/runs/20260101-000000-big/files/trace.csv")
+        .body(Body::empty())
+        .unwrap();
+    let resp = absbench_console::api::router(Arc::clone(&s.state))
+        .oneshot(req)
+        .await
+        .unwrap();
+    assert_eq!(resp.status(), StatusCode::OK);
+    assert_eq!(resp.headers()["content-length"], len.to_string().as_str());
+    // Its first chunk arrives without the whole file being read; then the client goes away.
+    let mut body = resp.into_body();
+    let first = body.frame().await.unwrap().unwrap().into_data().unwrap();
+    assert!(
+        !first.is_empty() && first.len() <= 64 * 1024,
+        "{}",
+        first.len()
+    );
+    assert!(first.iter().all(|b| *b == 0));
+}
