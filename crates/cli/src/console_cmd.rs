@@ -219,11 +219,6 @@ pub fn run(a: &ConsoleArgs) -> anyhow::Result<ExitCode> {
             }
         }
     };
-    if !addr.ip().is_loopback() && a.token.is_none() {
-        eprintln!(
-            "warning: no authentication: anyone who can reach {addr} can drive the bench; give --token"
-        );
-    }
     let runner = Arc::new(RigRunner {
         bench: a.bench.clone(),
         remote,
@@ -232,6 +227,12 @@ pub fn run(a: &ConsoleArgs) -> anyhow::Result<ExitCode> {
     let data = state.store.root().display().to_string();
     let port_file = a.port_file.clone();
     let r = absbench_console::serve_blocking(addr, state, signals::stop_flag(), DRAIN, |bound| {
+        // Named with the port actually bound (`--listen 0.0.0.0:0` binds some port).
+        if !bound.ip().is_loopback() && a.token.is_none() {
+            eprintln!(
+                "warning: no authentication: anyone who can reach {bound} can drive the bench; give --token"
+            );
+        }
         if let Some(p) = &port_file {
             let tmp = p.with_extension("tmp");
             std::fs::write(&tmp, format!("{}\n", bound.port()))

@@ -606,10 +606,14 @@ fn a_non_loopback_address_without_a_token_is_warned_about() {
     let _ = child.kill();
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
+    let port = std::fs::read_to_string(&port_file).unwrap();
+    let port = port.trim();
+    assert_ne!(port, "0");
+    // The address actually bound, not the `:0` asked for.
     assert!(
-        err.contains(
-            "no authentication: anyone who can reach 0.0.0.0:0 can drive the bench; give --token"
-        ),
+        err.contains(&format!(
+            "no authentication: anyone who can reach 0.0.0.0:{port} can drive the bench; give --token"
+        )),
         "{err}"
     );
     assert_eq!(o.status.code(), Some(143), "{err}");
