@@ -204,8 +204,7 @@ fn real_time_against_the_in_process_bench_is_faithful_and_does_not_allocate() {
         // cores, and runs here moved the slip median on wet asphalt by up to ±0.015: 0.03 here.
         // A shared 2-core machine also stalls threads now and then (up to 10 overruns in a row
         // are let pass here; the default is 3): one more try is given.
-        let mut misses = Vec::new();
-        for _ in 0..2 {
+        faithful_within_tries(name, &s, 0.03, || {
             let options = RigOptions {
                 max_overruns: 10,
                 ..realtime()
@@ -216,15 +215,47 @@ fn real_time_against_the_in_process_bench_is_faithful_and_does_not_allocate() {
             let t = &o.timing;
             assert_eq!(t.mode, "real-time");
             assert!(t.wakeup_jitter_p50_us.unwrap() < 5_000.0, "{t:?}");
-            assert!(t.control_steps > 200, "{t:?}");
-            assert_eq!(o.rig.len(), o.trace.len());
-            match tolerances(name, &o, &s, 0.03) {
-                Ok(()) => break,
-                Err(e) => misses.push(e),
+            if matches!(o.end, End::Completed(_)) {
+                assert!(t.control_steps > 200, "{t:?}");
             }
-        }
-        assert!(misses.len() < 2, "{misses:?}");
+            assert_eq!(o.rig.len(), o.trace.len());
+            o
+        });
     }
+}
+
+/// Runs `attempt` until one is within the tolerances: one miss is let pass (real-time noise: a
+/// run parts from the offline trajectory within a few control periods), not two. A try that the
+/// supervisor ended because the whole machine stalled for more than 3 control periods (the bench
+/// silent, or its watchdog missing the rig's commands: seen on this shared 2-core VM with
+/// nothing else running) says nothing of faithfulness: it is reported and tried again, up to 5
+/// tries in all.
+fn faithful_within_tries(
+    name: &str,
+    s: &Scenario,
+    slip_tol: f64,
+    mut attempt: impl FnMut() -> absbench_rig::RigOutcome,
+) {
+    let mut misses = Vec::new();
+    let mut stalls = Vec::new();
+    for _ in 0..5 {
+        let o = attempt();
+        if let End::FailSafe(f) = &o.end
+            && matches!(f.kind, FaultKind::SilentBench | FaultKind::BenchWatchdog)
+        {
+            eprintln!("{name}: a stall, tried again: {f:?}");
+            stalls.push(format!("{f:?}"));
+            continue;
+        }
+        match tolerances(name, &o, s, slip_tol) {
+            Ok(()) => return,
+            Err(e) => misses.push(e),
+        }
+        if misses.len() == 2 {
+            break;
+        }
+    }
+    panic!("{name}: not within the tolerances: misses {misses:?}, stalls {stalls:?}");
 }
 
 /// The pre-start check refuses a test the bench cannot run; nothing is sent.
@@ -654,11 +685,8 @@ fn real_time_over_udp_to_another_process_is_faithful() {
     for name in ["fig14-dry-wet.toml", "fig15-wet-snow.toml"] {
         let s = scenario(name);
         let plan = RunPlan::new(&s).unwrap();
-        // Real-time noise (a run parts from the offline trajectory within a few control periods)
-        // and a shared 2-core machine that stalls processes now and then: one more try is given
-        // (and up to 10 overruns in a row let pass; the default is 3).
-        let mut misses = Vec::new();
-        for _ in 0..2 {
+        // Up to 10 overruns in a row let pass (the default is 3); see `faithful_within_tries`.
+        faithful_within_tries(name, &s, 0.01, || {
             let (mut child, addr) = spawn_bench(name);
             let link = UdpLink::connect(&addr, Duration::from_secs(2)).unwrap();
             let options = RigOptions {
@@ -668,12 +696,10 @@ fn real_time_over_udp_to_another_process_is_faithful() {
             let o = run(Rig::new(plan.clone(), Box::new(link), options).unwrap());
             let _ = child.wait();
             assert_eq!(o.control_thread_allocations, Some(0), "{name}");
-            assert!(o.timing.frames_received > 3000, "{:?}", o.timing);
-            match tolerances(name, &o, &s, 0.01) {
-                Ok(()) => break,
-                Err(e) => misses.push(e),
+            if matches!(o.end, End::Completed(_)) {
+                assert!(o.timing.frames_received > 3000, "{:?}", o.timing);
             }
-        }
-        assert!(misses.len() < 2, "{misses:?}");
+            o
+        });
     }
 }

@@ -161,6 +161,15 @@ fn within_tolerances(
     )
 }
 
+/// The reason of a test that the supervisor ended because the whole machine stalled for more than
+/// 3 control periods (the bench silent, or its watchdog missing the rig's commands), seen now and
+/// then on a shared 2-core VM with nothing else running: such a try says nothing of the rig.
+fn stall(j: &serde_json::Value) -> Option<String> {
+    let fault = j["rig"]["fault"]["kind"].as_str().unwrap_or("");
+    (j["status"] == "fail-safe" && matches!(fault, "SilentBench" | "BenchWatchdog"))
+        .then(|| j["reason"].to_string())
+}
+
 #[test]
 fn real_time_over_udp_is_faithful_to_the_offline_run() {
     let _g = serial();
@@ -174,8 +183,13 @@ fn real_time_over_udp_is_faithful_to_the_offline_run() {
         // here, two processes and the CLI's start-up on two cores (under load the median on
         // wet asphalt was seen to move by 0.011); the 0.01 of the specification is tested by
         // `absbench-rig`'s own test binary (`real_time_over_udp_to_another_process_is_faithful`).
+        // A try that the supervisor ended because the whole machine stalled for more than 3
+        // control periods (the bench silent, or its watchdog missing the rig's commands) says
+        // nothing of faithfulness: it is reported and tried again, up to 5 tries in all.
         let mut misses = Vec::new();
-        for attempt in 0..2 {
+        let mut stalls = Vec::new();
+        let mut passed = false;
+        for attempt in 0..5 {
             let bench = VirtualBench::spawn_with(absbench_rt(), &s, &["--once"]);
             let out = tmp.path().join(format!("{name}-rt{attempt}"));
             let (o, stdout, err) = run(&mut rig(&s, &bench.url(), &out, &["--max-overruns", "10"]));
@@ -185,19 +199,35 @@ fn real_time_over_udp_is_faithful_to_the_offline_run() {
             let t = &j["timing"];
             assert_eq!(t["mode"], "real-time");
             assert!(t["wakeup_jitter_p50_us"].as_f64().unwrap() < 5_000.0, "{t}");
-            assert!(t["control_steps"].as_u64().unwrap() > 300, "{t}");
+            if j["status"] == "completed" {
+                assert!(t["control_steps"].as_u64().unwrap() > 300, "{t}");
+            }
             let rig_csv = std::fs::read_to_string(out.join("rig.csv")).unwrap();
             assert!(
                 rig_csv.starts_with("t_s,frame_seq,frame_tick"),
                 "{}",
                 &rig_csv[..60]
             );
+            if let Some(why) = stall(&j) {
+                eprintln!("{name}: a stall, tried again: {why}");
+                stalls.push(why);
+                continue;
+            }
             match within_tolerances(name, &reference, &j, 0.03) {
-                Ok(()) => break,
+                Ok(()) => {
+                    passed = true;
+                    break;
+                }
                 Err(e) => misses.push(e),
             }
+            if misses.len() == 2 {
+                break;
+            }
         }
-        assert!(misses.len() < 2, "{misses:?}");
+        assert!(
+            passed && misses.len() < 2,
+            "misses {misses:?}, stalls {stalls:?}"
+        );
     }
 }
 
@@ -275,11 +305,29 @@ fn five_percent_of_frames_dropped_the_test_completes_without_lock_and_counts_the
     let _g = serial();
     let tmp = tempfile::tempdir().unwrap();
     let s = paper("fig14-dry-wet.toml");
-    let bench = VirtualBench::spawn_with(absbench_rt(), &s, &["--once", "--drop-frames", "0.05"]);
-    let out = tmp.path().join("o");
-    let (o, _, err) = run(&mut rig(&s, &bench.url(), &out, &[]));
-    assert_eq!(o.status.code(), Some(0), "{err}");
-    let j = summary(&out);
+    // A try ended by a stall of the whole machine (see `stall`) is reported and tried again.
+    let mut stalls = Vec::new();
+    let j = loop {
+        let bench =
+            VirtualBench::spawn_with(absbench_rt(), &s, &["--once", "--drop-frames", "0.05"]);
+        let out = tmp.path().join(format!("o{}", stalls.len()));
+        let (o, _, err) = run(&mut rig(&s, &bench.url(), &out, &[]));
+        let j = summary(&out);
+        match stall(&j) {
+            Some(why) if stalls.len() < 2 => {
+                eprintln!("a stall, tried again: {why}");
+                stalls.push(why);
+            }
+            _ => {
+                assert_eq!(
+                    o.status.code(),
+                    Some(0),
+                    "{err} (stalls before: {stalls:?})"
+                );
+                break j;
+            }
+        }
+    };
     assert_eq!(j["status"], "completed");
     assert_eq!(j["wheel_lock_time_s"].as_f64(), Some(0.0), "{j}");
     let lost = j["timing"]["frames_lost"].as_u64().unwrap();

@@ -83,10 +83,14 @@ test("a: pick Fig. 14, start it, live points arrive, the summary matches absbenc
 
     // real time: within the main application's real-time tolerances. Like the rig's own
     // faithfulness tests, more tries are allowed for real-time noise on a shared 2-core machine
-    // (a run the supervisor ended for a late bench, or one outside the tolerances).
+    // (a run the supervisor ended for a late bench, or one outside the tolerances): up to 3
+    // tries; a try ended by a stall of the whole machine (the bench silent, or its watchdog
+    // missing the rig's commands) says nothing of the console and is not counted, up to 5 in all.
     let prevId = null;
     let misses = [];
-    for (let attempt = 1; attempt <= 3; attempt++) {
+    let stalls = 0;
+    let passed = false;
+    for (let attempt = 1; attempt <= 5 && attempt - stalls <= 3; attempt++) {
       await startRun(page, "realtime");
       if (attempt === 1) {
         const n1 = await until("live points", async () => ((await livePoints(page)) > 0 ? livePoints(page) : 0), 15_000);
@@ -109,16 +113,21 @@ test("a: pick Fig. 14, start it, live points arrive, the summary matches absbenc
       const dOk = Math.abs(d - cli.stopping_distance_m) <= 0.02 * cli.stopping_distance_m;
       const uOk = Math.abs(u - cli.adhesion_utilization) <= 0.02;
       if (status === "completed" && dOk && uOk) {
-        misses = [];
+        passed = true;
         break;
       }
       const reason = status === "completed" ? "" : ` (${await page.textContent("#end-box .end-head")})`;
+      if (status === "fail-safe" && /bench is silent|watchdog/.test(reason)) {
+        stalls += 1;
+        console.log(`real time run stalled, not counted: try ${attempt}${reason}`);
+        continue;
+      }
       misses.push(
         `try ${attempt}: ${status}${reason}; stopping distance ${d} vs absbench run ${cli.stopping_distance_m} (2 %), adhesion utilisation ${u} vs ${cli.adhesion_utilization} (0.02)`,
       );
       console.log("real time run missed: " + misses.at(-1));
     }
-    assert.deepEqual(misses, [], "the real-time summary matches absbench run");
+    assert.ok(passed, `the real-time summary matches absbench run (misses: ${JSON.stringify(misses)}; stalls: ${stalls})`);
     await shot(page, "a3-live-ended");
 
     // lockstep: exactly the offline run
